@@ -1,0 +1,68 @@
+//! The headless command line: one module per subcommand, each a thin shell over the library.
+
+mod bench;
+mod impact;
+mod verify;
+
+use clap::{Parser, Subcommand};
+
+/// Exit code for bad input (interfaces.md).
+pub const EXIT_BAD_INPUT: i32 = 2;
+
+/// An error that is the user's input, not a failure: exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+/// Repose: DEM calibration workbench (angle of repose, Hertz–Mindlin + rolling friction, clumps).
+#[derive(Debug, Parser)]
+#[command(name = "repose", version, about, long_about = None)]
+pub struct Cli {
+    /// The headless subcommand; without one the desktop app opens.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Headless subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// One two-body impact, for verification against closed forms.
+    Impact(impact::ImpactArgs),
+    /// The built-in physics verification suite.
+    Verify(verify::VerifyArgs),
+    /// Engine throughput on a settled bed of spheres (the LIGGGHTS benchmark bed).
+    Bench(bench::BenchArgs),
+}
+
+/// Runs `f` on a rayon pool of `threads` workers (all cores when `None`).
+pub fn with_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> anyhow::Result<(T, usize)> {
+    let n = match threads {
+        Some(0) => {
+            return Err(BadInput("--threads = 0 is out of range (allowed: >= 1)".into()).into());
+        }
+        Some(n) => n,
+        None => std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build()?;
+    Ok((pool.install(f), n))
+}
+
+/// Prints `value` as the single JSON document on stdout.
+pub fn print_json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(value)?);
+    Ok(())
+}
+
+/// Dispatches a parsed command line.
+pub fn run(command: Command) -> anyhow::Result<i32> {
+    match command {
+        Command::Impact(args) => impact::run(args),
+        Command::Verify(args) => verify::run(args),
+        Command::Bench(args) => bench::run(args),
+    }
+}

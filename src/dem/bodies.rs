@@ -1,0 +1,159 @@
+//! Rigid bodies (clumps) and their sphere elements, stored as parallel arrays.
+
+use glam::{DQuat, DVec3};
+
+use crate::dem::clump::MassProperties;
+use crate::dem::mixing::MaterialId;
+
+/// Rigid-body state, one entry per body. A single sphere is a one-sphere body.
+#[derive(Clone, Debug, Default)]
+pub struct Bodies {
+    /// Centre of mass, m.
+    pub pos: Vec<DVec3>,
+    /// Orientation: world_from_principal.
+    pub quat: Vec<DQuat>,
+    /// Velocity of the centre of mass, m/s.
+    pub vel: Vec<DVec3>,
+    /// Angular momentum in the world frame, kg·m²/s.
+    pub ang_mom: Vec<DVec3>,
+    /// Angular velocity in the world frame, rad/s (derived from `ang_mom` and `quat`).
+    pub omega: Vec<DVec3>,
+    /// Mass, kg.
+    pub mass_kg: Vec<f64>,
+    /// Principal moments of inertia, kg·m².
+    pub inertia_kg_m2: Vec<DVec3>,
+    /// Total force of the last evaluation (contacts, gravity, applied), N.
+    pub force: Vec<DVec3>,
+    /// Total torque of the last evaluation about the centre of mass, N·m.
+    pub torque: Vec<DVec3>,
+    /// A constant force applied every step (loads in verification set-ups), N.
+    pub applied_force: Vec<DVec3>,
+    /// Index of the first sphere element; elements of a body are contiguous.
+    pub first_sphere: Vec<u32>,
+    /// Number of sphere elements.
+    pub sphere_count: Vec<u32>,
+    /// False once removed (fell off the plate); removed bodies keep their slot but take no part.
+    pub active: Vec<bool>,
+    /// Caller's tag (for example the template index), carried into recordings.
+    pub tag: Vec<u32>,
+}
+
+/// Sphere elements, one entry per sphere.
+#[derive(Clone, Debug, Default)]
+pub struct Spheres {
+    /// Owning body.
+    pub body: Vec<u32>,
+    /// Centre relative to the body centre of mass in the body's principal frame, m.
+    pub offset: Vec<DVec3>,
+    /// Radius, m.
+    pub radius_m: Vec<f64>,
+    /// Material.
+    pub material: Vec<MaterialId>,
+    /// Centre in the world, m.
+    pub pos: Vec<DVec3>,
+    /// Velocity of the centre, m/s.
+    pub vel: Vec<DVec3>,
+}
+
+/// Everything needed to add one body.
+#[derive(Clone, Debug)]
+pub struct BodySpec<'a> {
+    /// Mass properties per unit density of its template.
+    pub mass_properties: &'a MassProperties,
+    /// Radii of the template's spheres, in template order, m.
+    pub radii_m: &'a [f64],
+    /// Density, kg/m³.
+    pub density_kg_m3: f64,
+    /// Material of every sphere.
+    pub material: MaterialId,
+    /// Centre of mass, m.
+    pub position: DVec3,
+    /// world_from_template rotation; the principal frame is composed in.
+    pub orientation: DQuat,
+    /// Initial velocity, m/s.
+    pub velocity: DVec3,
+    /// Initial angular velocity, rad/s.
+    pub omega: DVec3,
+    /// Tag.
+    pub tag: u32,
+}
+
+impl Bodies {
+    /// Number of bodies (active or not).
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// True when there is no body.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Angular velocity from world angular momentum: ω = A I⁻¹ Aᵀ L (zero moments give zero components).
+    #[inline]
+    pub fn omega_from(quat: DQuat, inertia: DVec3, ang_mom: DVec3) -> DVec3 {
+        let body = quat.inverse() * ang_mom;
+        let inv = |l: f64, i: f64| if i > 0.0 { l / i } else { 0.0 };
+        quat * DVec3::new(
+            inv(body.x, inertia.x),
+            inv(body.y, inertia.y),
+            inv(body.z, inertia.z),
+        )
+    }
+
+    /// Rotational kinetic energy ½ Σ L_k²/I_k, J.
+    pub fn rotational_energy(&self, b: usize) -> f64 {
+        let l = self.quat[b].inverse() * self.ang_mom[b];
+        let i = self.inertia_kg_m2[b];
+        let term = |l: f64, i: f64| if i > 0.0 { 0.5 * l * l / i } else { 0.0 };
+        term(l.x, i.x) + term(l.y, i.y) + term(l.z, i.z)
+    }
+
+    /// Translational plus rotational kinetic energy of all active bodies, J (fixed summation order).
+    pub fn kinetic_energy(&self) -> f64 {
+        (0..self.len())
+            .filter(|&b| self.active[b])
+            .map(|b| {
+                0.5 * self.mass_kg[b] * self.vel[b].length_squared() + self.rotational_energy(b)
+            })
+            .sum()
+    }
+}
+
+/// Adds a body and its spheres; returns the body index.
+pub(crate) fn push_body(bodies: &mut Bodies, spheres: &mut Spheres, spec: &BodySpec<'_>) -> usize {
+    let mp = spec.mass_properties;
+    let quat = (spec.orientation * mp.template_from_principal).normalize();
+    let inertia = mp.principal_inertia_m5 * spec.density_kg_m3;
+    let body = bodies.len();
+    let ang_mom = quat * (inertia * (quat.inverse() * spec.omega));
+    bodies.pos.push(spec.position);
+    bodies.quat.push(quat);
+    bodies.vel.push(spec.velocity);
+    bodies.ang_mom.push(ang_mom);
+    bodies
+        .omega
+        .push(Bodies::omega_from(quat, inertia, ang_mom));
+    bodies.mass_kg.push(mp.volume_m3 * spec.density_kg_m3);
+    bodies.inertia_kg_m2.push(inertia);
+    bodies.force.push(DVec3::ZERO);
+    bodies.torque.push(DVec3::ZERO);
+    bodies.applied_force.push(DVec3::ZERO);
+    bodies.first_sphere.push(spheres.body.len() as u32);
+    bodies
+        .sphere_count
+        .push(mp.principal_offsets_m.len() as u32);
+    bodies.active.push(true);
+    bodies.tag.push(spec.tag);
+    let omega = bodies.omega[body];
+    for (offset, &radius) in mp.principal_offsets_m.iter().zip(spec.radii_m) {
+        let arm = quat * *offset;
+        spheres.body.push(body as u32);
+        spheres.offset.push(*offset);
+        spheres.radius_m.push(radius);
+        spheres.material.push(spec.material);
+        spheres.pos.push(spec.position + arm);
+        spheres.vel.push(spec.velocity + omega.cross(arm));
+    }
+    body
+}

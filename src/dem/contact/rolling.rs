@@ -1,0 +1,217 @@
+//! Rolling stage: constant directional torque (CDT, EDEM standard / type A) or elastic-plastic spring-dashpot
+//! (EPSD, EDEM type C / LIGGGHTS `epsd`).
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use super::ContactScratch;
+use crate::dem::mixing::PairParams;
+
+/// Which angular velocity sets the CDT torque direction (physics.md §1.5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RollingOmega {
+    /// Each body's own ω̂ (EDEM documentation and API samples); the two torques are independent.
+    #[default]
+    Own,
+    /// The relative ω_i − ω_j, equal and opposite torques (LIGGGHTS `rolling_friction cdt`).
+    Relative,
+}
+
+/// Which normal force scales the CDT torque.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RollingForce {
+    /// |F_n| including damping (EDEM API samples).
+    #[default]
+    Total,
+    /// The elastic Hertz part k_n δn (LIGGGHTS).
+    Elastic,
+}
+
+/// The lever arm R_i of the CDT torque.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LeverArm {
+    /// The sphere element's radius (EDEM API samples).
+    #[default]
+    ElementRadius,
+    /// |x_contact − x_com| of the body (EDEM documentation's wording).
+    ContactToCom,
+    /// The effective radius R* (LIGGGHTS; a wall gives R_i).
+    EffectiveRadius,
+}
+
+/// Switches of the CDT model; the default is EDEM's documented behaviour.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CdtOptions {
+    /// Source of the torque direction.
+    #[serde(default)]
+    pub omega: RollingOmega,
+    /// Normal force scaling the torque.
+    #[serde(default)]
+    pub force: RollingForce,
+    /// Lever arm.
+    #[serde(default)]
+    pub lever_arm: LeverArm,
+    /// Remove the component of ω̂ along the normal (LIGGGHTS `torsionTorque off`); ω̂ is normalised by the
+    /// full |ω| first, so the magnitude shrinks with the projection, as LIGGGHTS does.
+    #[serde(default)]
+    pub remove_torsion: bool,
+}
+
+impl CdtOptions {
+    /// The LIGGGHTS `rolling_friction cdt` variant.
+    pub fn liggghts() -> Self {
+        Self {
+            omega: RollingOmega::Relative,
+            force: RollingForce::Elastic,
+            lever_arm: LeverArm::EffectiveRadius,
+            remove_torsion: true,
+        }
+    }
+}
+
+/// Options of the EPSD model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpsdOptions {
+    /// Rolling viscous damping ratio η_r (LIGGGHTS `coefficientRollingViscousDamping`), dimensionless.
+    pub viscous_damping_ratio: f64,
+}
+
+impl Default for EpsdOptions {
+    fn default() -> Self {
+        Self {
+            viscous_damping_ratio: 0.3,
+        }
+    }
+}
+
+/// The rolling-resistance model of a contact.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RollingModel {
+    /// No rolling resistance.
+    None,
+    /// Constant directional torque (Sakaguchi et al. 1993; EDEM standard rolling friction).
+    Cdt(CdtOptions),
+    /// Elastic-plastic spring-dashpot (Ai, Chen, Rotter & Ooi 2011, type C).
+    Epsd(EpsdOptions),
+}
+
+impl Default for RollingModel {
+    fn default() -> Self {
+        Self::Cdt(CdtOptions::default())
+    }
+}
+
+impl RollingModel {
+    /// Returns the rolling torques on (i, j), N·m; `spring` is the EPSD torque history.
+    #[inline]
+    pub fn apply(
+        &self,
+        p: &PairParams,
+        s: &ContactScratch,
+        spring: &mut DVec3,
+        dt_s: f64,
+    ) -> (DVec3, DVec3) {
+        match self {
+            Self::None => (DVec3::ZERO, DVec3::ZERO),
+            Self::Cdt(options) => cdt(options, p, s),
+            Self::Epsd(options) => epsd(options, p, s, spring, dt_s),
+        }
+    }
+}
+
+/// ω/|ω|, with the normal component removed afterwards when asked; zero for ω = 0.
+#[inline]
+fn direction(omega: DVec3, en: DVec3, remove_torsion: bool) -> DVec3 {
+    let norm_sq = omega.length_squared();
+    if norm_sq == 0.0 {
+        return DVec3::ZERO;
+    }
+    let unit = omega / norm_sq.sqrt();
+    if remove_torsion {
+        unit - unit.dot(en) * en
+    } else {
+        unit
+    }
+}
+
+/// CDT: τ_b = −μr F R_b ω̂_b (own ω; EDEM) or τ_i = −τ_j = −μr F R ω̂_rel (LIGGGHTS), N·m.
+///
+/// F is |F_n,total| or k_n δn, R_b the chosen lever arm (m); source: EDEM standard rolling friction page,
+/// LIGGGHTS `rolling_model_cdt.h` (physics.md §1.5).
+#[inline]
+fn cdt(o: &CdtOptions, p: &PairParams, s: &ContactScratch) -> (DVec3, DVec3) {
+    if p.rolling_friction == 0.0 {
+        return (DVec3::ZERO, DVec3::ZERO);
+    }
+    let force = match o.force {
+        RollingForce::Total => s.fn_total_n.abs(),
+        RollingForce::Elastic => s.fn_elastic_n,
+    };
+    let (arm_i, arm_j) = match o.lever_arm {
+        LeverArm::ElementRadius => (s.radius_i_m, s.radius_j_m),
+        LeverArm::ContactToCom => (s.com_to_contact_i.length(), s.com_to_contact_j.length()),
+        LeverArm::EffectiveRadius => (s.r_eff_m, s.r_eff_m),
+    };
+    let scale = p.rolling_friction * force;
+    match o.omega {
+        RollingOmega::Own => {
+            let roll_i = -scale * arm_i * direction(s.omega_i, s.en, o.remove_torsion);
+            let roll_j = if s.is_wall {
+                DVec3::ZERO
+            } else {
+                -scale * arm_j * direction(s.omega_j, s.en, o.remove_torsion)
+            };
+            (roll_i, roll_j)
+        }
+        RollingOmega::Relative => {
+            let unit = direction(s.omega_i - s.omega_j, s.en, o.remove_torsion);
+            (-scale * arm_i * unit, scale * arm_j * unit)
+        }
+    }
+}
+
+/// EPSD (LIGGGHTS `rolling_model_epsd.h`, after Ai et al. 2011):
+///
+/// - k_r = 2.25 k_n μr² R*² (N·m/rad), M ← M − k_r ω_rel,t dt, kept in the tangent plane;
+/// - full mobilisation |M| ≤ μr R* |F_n| (no damping then), otherwise add M_d = −η_r 2 √(I_r k_r) ω_rel,t
+///   with I_r = 1.4 (m_i R_i² m_j R_j²)/(m_i R_i² + m_j R_j²) (wall: 1.4 m R*²).
+#[inline]
+fn epsd(
+    o: &EpsdOptions,
+    p: &PairParams,
+    s: &ContactScratch,
+    spring: &mut DVec3,
+    dt_s: f64,
+) -> (DVec3, DVec3) {
+    if p.rolling_friction == 0.0 {
+        *spring = DVec3::ZERO;
+        return (DVec3::ZERO, DVec3::ZERO);
+    }
+    let omega_rel = s.omega_i - s.omega_j;
+    let omega_roll = omega_rel - omega_rel.dot(s.en) * s.en;
+    let r = s.r_eff_m;
+    let kr = 2.25 * s.kn_n_m * p.rolling_friction * p.rolling_friction * r * r;
+    let mut torque = *spring - kr * omega_roll * dt_s;
+    torque -= torque.dot(s.en) * s.en;
+    let limit = p.rolling_friction * r * s.fn_total_n.abs();
+    let norm = torque.length();
+    let total = if norm > limit {
+        torque *= limit / norm;
+        torque
+    } else {
+        let inertia = if s.is_wall {
+            1.4 * s.mass_i_kg * r * r
+        } else {
+            let a = s.mass_i_kg * s.radius_i_m * s.radius_i_m;
+            let b = s.mass_j_kg * s.radius_j_m * s.radius_j_m;
+            1.4 * a * b / (a + b)
+        };
+        torque - o.viscous_damping_ratio * 2.0 * (inertia * kr).sqrt() * omega_roll
+    };
+    *spring = torque;
+    (total, -total)
+}

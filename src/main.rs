@@ -1,0 +1,30 @@
+//! The `repose` binary: the desktop app without a subcommand, the headless CLI with one.
+
+mod cli;
+
+use clap::Parser;
+
+fn main() {
+    let args = cli::Cli::parse();
+    let code = match args.command {
+        Some(command) => match cli::run(command) {
+            Ok(code) => code,
+            Err(e) => {
+                eprintln!("error: {e:#}");
+                if e.downcast_ref::<cli::BadInput>().is_some() {
+                    cli::EXIT_BAD_INPUT
+                } else {
+                    1
+                }
+            }
+        },
+        None => {
+            eprintln!(
+                "The desktop app is not part of this build yet. Headless subcommands: \
+                 `repose verify`, `repose impact`, `repose bench` (see `repose --help`)."
+            );
+            1
+        }
+    };
+    std::process::exit(code);
+}
