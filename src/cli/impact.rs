@@ -27,6 +27,7 @@ pub enum ModelArg {
 
 /// Flags of `repose impact`.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct ImpactArgs {
     /// Sphere radius, m.
     #[arg(long, default_value_t = 0.01)]
@@ -84,6 +85,12 @@ pub struct ImpactArgs {
 /// Runs the subcommand.
 pub fn run(a: ImpactArgs) -> anyhow::Result<i32> {
     let material = match (a.youngs_modulus_pa, a.shear_modulus_pa) {
+        (Some(e), _) if !(e.is_finite() && e > 0.0) => {
+            return Err(BadInput(format!(
+                "--youngs-modulus-pa = {e} is out of range (allowed: > 0)"
+            ))
+            .into());
+        }
         (Some(e), _) => Material::from_youngs(e, a.poisson, a.density_kg_m3),
         (None, Some(g)) => Material {
             poisson: a.poisson,
@@ -157,7 +164,7 @@ fn flag_name(e: &DemError) -> String {
         } => {
             let flag = match field.as_str() {
                 "sphere.poisson" => "poisson",
-                "sphere.shear_modulus_pa" => "youngs-modulus-pa / --shear-modulus-pa",
+                "sphere.shear_modulus_pa" => "shear-modulus-pa",
                 "sphere.density_kg_m3" => "density-kg-m3",
                 "interaction.restitution" => "restitution",
                 "interaction.static_friction" => "static-friction",

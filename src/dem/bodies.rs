@@ -92,6 +92,9 @@ impl Bodies {
     /// Angular velocity from world angular momentum: ω = A I⁻¹ Aᵀ L (zero moments give zero components).
     #[inline]
     pub fn omega_from(quat: DQuat, inertia: DVec3, ang_mom: DVec3) -> DVec3 {
+        if inertia.x == inertia.y && inertia.y == inertia.z && inertia.x > 0.0 {
+            return ang_mom / inertia.x;
+        }
         let body = quat.inverse() * ang_mom;
         let inv = |l: f64, i: f64| if i > 0.0 { l / i } else { 0.0 };
         quat * DVec3::new(

@@ -60,7 +60,10 @@ pub fn no_squish(q: DQuat, ang_mom: DVec3, inertia: DVec3, dt_s: f64) -> DQuat {
     q.normalize()
 }
 
-/// Advances one body's orientation; isotropic bodies (spheres) rotate exactly about ω.
+/// Advances one body's orientation.
+///
+/// For isotropic bodies ω is constant during the drift and the orientation has no effect on the
+/// dynamics, so the cheap midpoint update q ← normalise(q + ½ dt ω∘q) is used (second order in ω dt).
 #[inline]
 pub fn rotate_body(
     scheme: RotationScheme,
@@ -72,7 +75,7 @@ pub fn rotate_body(
 ) -> DQuat {
     let isotropic = inertia.x == inertia.y && inertia.y == inertia.z;
     if isotropic {
-        return (DQuat::from_scaled_axis(omega * dt_s) * q).normalize();
+        return (q + omega_times(omega, q) * (0.5 * dt_s)).normalize();
     }
     match scheme {
         RotationScheme::Richardson => richardson(q, ang_mom, omega, inertia, dt_s),

@@ -1,4 +1,4 @@
-//! Neighbour search: a hashed cell grid builds Verlet lists with a skin; contact history follows the pairs.
+//! Neighbour search: a cell grid builds Verlet lists with a skin; contact history follows the pairs.
 //!
 //! Pairs are stored sorted by (i, j) with i < j, so rows are contiguous, a rebuild can carry every
 //! history over with one merge walk (no hash lookups in the hot loop), and the transposed index lets
@@ -31,71 +31,103 @@ pub struct NeighborList {
     pub builds: u64,
 }
 
-/// Cells of the hashed grid: a bucket table with counting-sorted sphere indices.
+/// A dense grid over the bounding box of the included spheres, with counting-sorted members.
 struct CellGrid {
-    inv_cell: f64,
-    mask: usize,
-    bucket_start: Vec<u32>,
+    dims: [i64; 3],
+    cell_start: Vec<u32>,
     items: Vec<u32>,
-}
-
-#[inline]
-fn cell_of(x: DVec3, inv_cell: f64) -> [i64; 3] {
-    [
-        (x.x * inv_cell).floor() as i64,
-        (x.y * inv_cell).floor() as i64,
-        (x.z * inv_cell).floor() as i64,
-    ]
-}
-
-#[inline]
-fn bucket(c: [i64; 3], mask: usize) -> usize {
-    // Large odd multipliers (Teschner et al. 2003) spread neighbouring cells over the table.
-    let h = (c[0].wrapping_mul(73_856_093))
-        ^ (c[1].wrapping_mul(19_349_663))
-        ^ (c[2].wrapping_mul(83_492_791));
-    (h as u64 as usize) & mask
+    cell_of_sphere: Vec<u32>,
 }
 
 impl CellGrid {
-    fn build(pos: &[DVec3], include: &[bool], cell_m: f64) -> Self {
-        let n = pos.len();
-        let table = (2 * n.max(1)).next_power_of_two();
-        let mask = table - 1;
-        let inv_cell = 1.0 / cell_m;
-        let keys: Vec<u32> = pos
+    /// Cells at least `min_cell_m` wide; widened when the box would need more than about 4 cells per sphere
+    /// (a sphere flying far away must not blow up memory).
+    fn build(pos: &[DVec3], include: &[bool], min_cell_m: f64) -> Self {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        let mut count = 0usize;
+        for (x, &inc) in pos.iter().zip(include) {
+            if inc {
+                lo = lo.min(*x);
+                hi = hi.max(*x);
+                count += 1;
+            }
+        }
+        if count == 0 {
+            lo = DVec3::ZERO;
+            hi = DVec3::ZERO;
+        }
+        let extent = (hi - lo).max(DVec3::splat(min_cell_m));
+        let budget = (4 * count).max(64) as f64;
+        let mut cell = min_cell_m;
+        let cells_for = |c: f64| ((extent / c).floor() + DVec3::ONE).element_product();
+        if cells_for(cell) > budget {
+            cell *= (cells_for(cell) / budget).cbrt();
+            while cells_for(cell) > budget {
+                cell *= 1.1;
+            }
+        }
+        let inv_cell = 1.0 / cell;
+        let d = (extent * inv_cell).floor() + DVec3::ONE;
+        let dims = [d.x as i64, d.y as i64, d.z as i64];
+        let n_cells = (dims[0] * dims[1] * dims[2]) as usize;
+        let cell_of_sphere: Vec<u32> = pos
             .iter()
             .zip(include)
             .map(|(x, &inc)| {
-                if inc {
-                    bucket(cell_of(*x, inv_cell), mask) as u32
-                } else {
-                    u32::MAX
+                if !inc {
+                    return u32::MAX;
                 }
+                let c = ((*x - lo) * inv_cell).floor();
+                let cx = (c.x as i64).clamp(0, dims[0] - 1);
+                let cy = (c.y as i64).clamp(0, dims[1] - 1);
+                let cz = (c.z as i64).clamp(0, dims[2] - 1);
+                ((cz * dims[1] + cy) * dims[0] + cx) as u32
             })
             .collect();
-        let mut bucket_start = vec![0u32; table + 1];
-        for &k in &keys {
-            if k != u32::MAX {
-                bucket_start[k as usize + 1] += 1;
+        let mut cell_start = vec![0u32; n_cells + 1];
+        for &c in &cell_of_sphere {
+            if c != u32::MAX {
+                cell_start[c as usize + 1] += 1;
             }
         }
-        for b in 0..table {
-            bucket_start[b + 1] += bucket_start[b];
+        for k in 0..n_cells {
+            cell_start[k + 1] += cell_start[k];
         }
-        let mut fill = bucket_start.clone();
-        let mut items = vec![0u32; bucket_start[table] as usize];
-        for (s, &k) in keys.iter().enumerate() {
-            if k != u32::MAX {
-                items[fill[k as usize] as usize] = s as u32;
-                fill[k as usize] += 1;
+        let mut fill = cell_start.clone();
+        let mut items = vec![0u32; cell_start[n_cells] as usize];
+        for (s, &c) in cell_of_sphere.iter().enumerate() {
+            if c != u32::MAX {
+                items[fill[c as usize] as usize] = s as u32;
+                fill[c as usize] += 1;
             }
         }
         Self {
-            inv_cell,
-            mask,
-            bucket_start,
+            dims,
+            cell_start,
             items,
+            cell_of_sphere,
+        }
+    }
+
+    /// Calls `f` with every member of the 27 cells around sphere `s`'s cell.
+    #[inline]
+    fn for_each_near(&self, s: usize, mut f: impl FnMut(u32)) {
+        let c = self.cell_of_sphere[s] as i64;
+        let (nx, ny) = (self.dims[0], self.dims[1]);
+        let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
+        for z in (cz - 1).max(0)..=(cz + 1).min(self.dims[2] - 1) {
+            for y in (cy - 1).max(0)..=(cy + 1).min(ny - 1) {
+                let row = (z * ny + y) * nx;
+                let x0 = (cx - 1).max(0);
+                let x1 = (cx + 1).min(nx - 1);
+                // Cells x0..=x1 of one grid row are contiguous in `items`.
+                let a = self.cell_start[(row + x0) as usize] as usize;
+                let b = self.cell_start[(row + x1) as usize + 1] as usize;
+                for &j in &self.items[a..b] {
+                    f(j);
+                }
+            }
         }
     }
 }
@@ -135,69 +167,48 @@ impl NeighborList {
             .map(|(r, _)| *r)
             .fold(0.0, f64::max);
         let skin = self.skin_m;
-        let cell = (2.0 * r_max + skin).max(f64::MIN_POSITIVE);
-        let grid = CellGrid::build(&spheres.pos, include, cell);
-        let rows: Vec<Vec<u32>> = (0..n)
+        let grid = CellGrid::build(&spheres.pos, include, (2.0 * r_max + skin).max(1e-12));
+        // Contiguous blocks of rows, each sorted by j, concatenated in block order: deterministic.
+        let blocks: Vec<Vec<[u32; 2]>> = (0..n)
             .into_par_iter()
-            .with_min_len(256)
-            .map(|i| {
-                let mut row = Vec::new();
+            .with_min_len(512)
+            .fold(Vec::new, |mut acc, i| {
                 if !include[i] {
-                    return row;
+                    return acc;
                 }
+                let start = acc.len();
                 let xi = spheres.pos[i];
                 let ri = spheres.radius_m[i];
                 let bi = spheres.body[i];
-                let c = cell_of(xi, grid.inv_cell);
-                let mut seen_buckets = [usize::MAX; 27];
-                let mut k = 0;
-                for dx in -1..=1 {
-                    for dy in -1..=1 {
-                        for dz in -1..=1 {
-                            let b = bucket([c[0] + dx, c[1] + dy, c[2] + dz], grid.mask);
-                            // Two neighbour cells may share a bucket: scan each bucket once.
-                            let fresh = !seen_buckets[..k].contains(&b);
-                            seen_buckets[k] = b;
-                            k += 1;
-                            if !fresh {
-                                continue;
-                            }
-                            let items = &grid.items
-                                [grid.bucket_start[b] as usize..grid.bucket_start[b + 1] as usize];
-                            for &j in items {
-                                let ju = j as usize;
-                                if ju <= i || spheres.body[ju] == bi {
-                                    continue;
-                                }
-                                let reach = ri + spheres.radius_m[ju] + skin;
-                                if (spheres.pos[ju] - xi).length_squared() < reach * reach {
-                                    row.push(j);
-                                }
-                            }
-                        }
+                grid.for_each_near(i, |j| {
+                    let ju = j as usize;
+                    if ju <= i || spheres.body[ju] == bi {
+                        return;
                     }
-                }
-                row.sort_unstable();
-                row
+                    let reach = ri + spheres.radius_m[ju] + skin;
+                    if (spheres.pos[ju] - xi).length_squared() < reach * reach {
+                        acc.push([i as u32, j]);
+                    }
+                });
+                acc[start..].sort_unstable();
+                acc
             })
             .collect();
-
-        let total: usize = rows.iter().map(Vec::len).sum();
+        let total: usize = blocks.iter().map(Vec::len).sum();
         let mut pairs = Vec::with_capacity(total);
-        let mut row_start = Vec::with_capacity(n + 1);
-        row_start.push(0u32);
-        for (i, row) in rows.iter().enumerate() {
-            pairs.extend(row.iter().map(|&j| [i as u32, j]));
-            row_start.push(pairs.len() as u32);
+        for b in blocks {
+            pairs.extend_from_slice(&b);
         }
-        let history = carry_history(&self.pairs, &self.history, &pairs);
 
+        let mut row_start = vec![0u32; n + 1];
         let mut col_start = vec![0u32; n + 1];
         for p in &pairs {
+            row_start[p[0] as usize + 1] += 1;
             col_start[p[1] as usize + 1] += 1;
         }
-        for j in 0..n {
-            col_start[j + 1] += col_start[j];
+        for k in 0..n {
+            row_start[k + 1] += row_start[k];
+            col_start[k + 1] += col_start[k];
         }
         let mut fill = col_start.clone();
         let mut col_pairs = vec![0u32; pairs.len()];
@@ -206,9 +217,8 @@ impl NeighborList {
             col_pairs[fill[j] as usize] = k as u32;
             fill[j] += 1;
         }
-
+        self.history = carry_history(&self.pairs, &self.history, &pairs);
         self.pairs = pairs;
-        self.history = history;
         self.row_start = row_start;
         self.col_start = col_start;
         self.col_pairs = col_pairs;
@@ -263,5 +273,38 @@ mod tests {
                 h(3.0)
             ]
         );
+    }
+
+    /// The grid finds exactly the pairs a brute-force search finds, including far-flung spheres.
+    #[test]
+    fn grid_matches_brute_force() {
+        let mut rng = crate::rng::SeededRng::new(7);
+        let mut spheres = Spheres::default();
+        for k in 0..400u32 {
+            let far = if k % 97 == 0 { 50.0 } else { 0.0 };
+            spheres.pos.push(DVec3::new(
+                rng.range(0.0, 0.2) + far,
+                rng.range(0.0, 0.2),
+                rng.range(0.0, 0.2),
+            ));
+            spheres.radius_m.push(rng.range(0.004, 0.01));
+            spheres.body.push(k / 2);
+        }
+        let include = vec![true; 400];
+        let mut nl = NeighborList::new(0.002);
+        nl.rebuild(&spheres, &include);
+        let mut brute = Vec::new();
+        for i in 0..400 {
+            for j in i + 1..400 {
+                let reach = spheres.radius_m[i] + spheres.radius_m[j] + 0.002;
+                if spheres.body[i] != spheres.body[j]
+                    && (spheres.pos[i] - spheres.pos[j]).length_squared() < reach * reach
+                {
+                    brute.push([i as u32, j as u32]);
+                }
+            }
+        }
+        assert!(!brute.is_empty());
+        assert_eq!(nl.pairs, brute);
     }
 }

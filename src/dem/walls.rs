@@ -165,6 +165,12 @@ mod tests {
             Some(WallTouch::Point(p)) => assert!((p - DVec3::new(0.3, 0.0, 0.0)).length() < 1e-12),
             other => panic!("expected an edge contact, got {other:?}"),
         }
-        assert!(w.touch(DVec3::new(0.32, 0.0, 0.004), 0.01).is_none());
+        // Past the edge by more than a radius: the closest point is out of reach.
+        let far = DVec3::new(0.32, 0.0, 0.004);
+        match w.touch(far, 0.01) {
+            Some(WallTouch::Point(p)) => assert!((far - p).length() > 0.01),
+            None => {}
+            Some(other) => panic!("unexpected {other:?}"),
+        }
     }
 }

@@ -340,7 +340,7 @@ impl World {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn side(bodies: &Bodies, spheres: &Spheres, s: usize) -> ContactSide {
         let b = spheres.body[s] as usize;
         ContactSide {

@@ -1,0 +1,194 @@
+//! The headless CLI: JSON contracts, closed-form agreement, bad-input exit codes.
+
+use std::process::Command;
+
+fn repose(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args(args)
+        .output()
+        .expect("run repose")
+}
+
+fn json(out: &std::process::Output) -> serde_json::Value {
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "stdout is not one JSON document ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}
+
+/// Parameters the verification suite does not use: a 17 mm sphere, E = 3.3 GPa, ν = 0.27, ρ = 1234,
+/// at 1.7 m/s on an identical sphere. Closed forms of physics.md §3.1, 1 % tolerance.
+#[test]
+fn impact_matches_closed_forms_on_fresh_parameters() {
+    let out = repose(&[
+        "impact",
+        "--radius-m",
+        "0.017",
+        "--youngs-modulus-pa",
+        "3.3e9",
+        "--poisson",
+        "0.27",
+        "--density-kg-m3",
+        "1234",
+        "--target",
+        "sphere",
+        "--normal-speed-m-s",
+        "1.7",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    let (r, e, nu, rho, speed) = (0.017f64, 3.3e9f64, 0.27f64, 1234.0f64, 3.4f64);
+    let m_eff = 0.5 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * rho;
+    let (r_eff, e_eff) = (0.5 * r, e / (2.0 * (1.0 - nu * nu)));
+    let delta = (15.0 * m_eff * speed * speed / (16.0 * e_eff * r_eff.sqrt())).powf(0.4);
+    let force = 4.0 / 3.0 * e_eff * r_eff.sqrt() * delta.powf(1.5);
+    let tc = 2.86827 * (m_eff * m_eff / (r_eff * e_eff * e_eff * speed)).powf(0.2);
+    let close = |key: &str, expected: f64| {
+        let got = v[key].as_f64().unwrap_or(f64::NAN);
+        assert!(
+            (got - expected).abs() <= 0.01 * expected.abs(),
+            "{key}: {got} vs {expected}"
+        );
+    };
+    close("max_overlap_m", delta);
+    close("max_normal_force_n", force);
+    close("contact_time_s", tc);
+    close("restitution", 1.0);
+    for key in ["rebound_velocity_m_s", "rebound_angular_velocity_rad_s"] {
+        assert_eq!(v[key].as_array().map(Vec::len), Some(3), "{key}");
+    }
+    // The moving sphere comes back along +z at the impact speed.
+    let vz = v["rebound_velocity_m_s"][2].as_f64().unwrap();
+    assert!((vz - 1.7).abs() < 0.017, "rebound {vz}");
+}
+
+#[test]
+fn impact_with_restitution_on_a_plane() {
+    let out = repose(&[
+        "impact",
+        "--radius-m",
+        "0.004",
+        "--shear-modulus-pa",
+        "1e8",
+        "--poisson",
+        "0.35",
+        "--density-kg-m3",
+        "900",
+        "--normal-speed-m-s",
+        "0.8",
+        "--restitution",
+        "0.45",
+        "--dt-fraction",
+        "0.0025",
+        "--json",
+    ]);
+    assert!(out.status.success());
+    let e = json(&out)["restitution"].as_f64().unwrap();
+    assert!((e - 0.45).abs() < 2e-3, "restitution {e}");
+}
+
+#[test]
+fn bad_input_exits_2_and_names_the_flag() {
+    let out = repose(&[
+        "impact",
+        "--youngs-modulus-pa",
+        "1e9",
+        "--poisson",
+        "0.6",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("poisson") && err.contains("0.6") && err.contains("0.5"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty(), "nothing on stdout for a refusal");
+
+    let out = repose(&["impact", "--youngs-modulus-pa", "-5", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("modulus"));
+
+    let out = repose(&[
+        "impact",
+        "--youngs-modulus-pa",
+        "1e9",
+        "--restitution",
+        "0",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("restitution"));
+
+    let out = repose(&["impact", "--no-such-flag"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn verify_json_contract() {
+    let out = repose(&[
+        "verify",
+        "--only",
+        "chung-ooi-1",
+        "--only",
+        "clump-mass",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let v = json(&out);
+    let checks = v["checks"].as_array().unwrap();
+    assert!(checks.len() >= 10);
+    for c in checks {
+        for key in ["name", "expected", "measured", "tolerance", "pass"] {
+            assert!(c.get(key).is_some(), "check lacks {key}");
+        }
+    }
+    assert_eq!(v["failed"].as_u64(), Some(0));
+    assert_eq!(v["passed"].as_u64(), Some(checks.len() as u64));
+}
+
+#[test]
+fn bench_json_contract_on_a_tiny_bed() {
+    let out = repose(&[
+        "bench",
+        "--spheres",
+        "200",
+        "--settle-steps",
+        "200",
+        "--steps",
+        "50",
+        "--threads",
+        "1",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&out);
+    for key in [
+        "ns_per_sphere_step",
+        "sphere_steps_per_s",
+        "spheres",
+        "steps",
+        "threads",
+        "contacts_per_sphere",
+    ] {
+        assert!(v.get(key).is_some(), "bench lacks {key}");
+    }
+    assert_eq!(v["spheres"].as_u64(), Some(200));
+    assert_eq!(v["threads"].as_u64(), Some(1));
+    assert!(v["ns_per_sphere_step"].as_f64().unwrap() > 0.0);
+}

@@ -1,0 +1,157 @@
+//! The same inputs give bit-identical states with 1, 2 and 3 worker threads.
+
+use glam::{DQuat, DVec3};
+use repose::dem::walls::{Wall, WallShape};
+use repose::dem::{
+    BodySpec, ClumpTemplate, Interaction, Material, PairTable, TemplateSphere, World, WorldConfig,
+};
+use repose::rng::SeededRng;
+
+fn world() -> World {
+    let mut table = PairTable::default();
+    let coal = table.add_material(Material {
+        poisson: 0.3,
+        shear_modulus_pa: 2e7,
+        density_kg_m3: 1500.0,
+    });
+    let steel = table.add_material(Material {
+        poisson: 0.29,
+        shear_modulus_pa: 8e8,
+        density_kg_m3: 7800.0,
+    });
+    table.set_interaction(
+        coal,
+        coal,
+        &Interaction {
+            restitution: 0.64,
+            static_friction: 0.53,
+            rolling_friction: 0.048,
+        },
+    );
+    table.set_interaction(
+        coal,
+        steel,
+        &Interaction {
+            restitution: 0.65,
+            static_friction: 0.38,
+            rolling_friction: 0.03,
+        },
+    );
+    let mut w = World::new(
+        table,
+        WorldConfig {
+            dt_s: 2e-5,
+            skin_m: 1e-3,
+            ..Default::default()
+        },
+    );
+    w.add_wall(Wall::fixed(
+        WallShape::Plate {
+            center: DVec3::ZERO,
+            size_m: 0.3,
+        },
+        steel,
+    ));
+    w.add_wall(Wall::fixed(
+        WallShape::Cylinder {
+            base_center: DVec3::ZERO,
+            radius_m: 0.05,
+            height_m: 0.3,
+        },
+        steel,
+    ));
+    let sphere = ClumpTemplate::sphere(0.005).mass_properties(1).unwrap();
+    let tri = ClumpTemplate {
+        name: "tri".into(),
+        spheres: vec![
+            TemplateSphere {
+                center_m: DVec3::new(0.0, 0.0, 0.0),
+                radius_m: 0.005,
+            },
+            TemplateSphere {
+                center_m: DVec3::new(0.006, 0.0, 0.0),
+                radius_m: 0.004,
+            },
+            TemplateSphere {
+                center_m: DVec3::new(0.002, 0.005, 0.001),
+                radius_m: 0.0035,
+            },
+        ],
+    };
+    let tri_mp = tri.mass_properties(60).unwrap();
+    let tri_radii: Vec<f64> = tri.spheres.iter().map(|s| s.radius_m).collect();
+    let mut rng = SeededRng::new(3);
+    for k in 0..240 {
+        let pos = DVec3::new(
+            -0.035 + 0.0175 * (k % 5) as f64,
+            -0.035 + 0.0175 * ((k / 5) % 5) as f64,
+            0.01 + 0.015 * (k / 25) as f64,
+        );
+        let orientation = DQuat::from_euler(
+            glam::EulerRot::XYZ,
+            rng.range(0.0, 6.3),
+            rng.range(0.0, 6.3),
+            0.0,
+        );
+        let velocity = DVec3::new(
+            rng.range(-0.5, 0.5),
+            rng.range(-0.5, 0.5),
+            -rng.range(0.0, 1.0),
+        );
+        let (mp, radii): (&_, &[f64]) = if k % 3 == 0 {
+            (&tri_mp, &tri_radii)
+        } else {
+            (&sphere, &[0.005])
+        };
+        w.add_body(&BodySpec {
+            mass_properties: mp,
+            radii_m: radii,
+            density_kg_m3: 1500.0,
+            material: coal,
+            position: pos,
+            orientation,
+            velocity,
+            omega: DVec3::new(rng.range(-5.0, 5.0), 0.0, rng.range(-5.0, 5.0)),
+            tag: k,
+        });
+    }
+    w
+}
+
+fn state_hash(w: &World) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for b in 0..w.bodies.len() {
+        for v in [w.bodies.pos[b], w.bodies.vel[b], w.bodies.ang_mom[b]] {
+            v.to_array().map(f64::to_bits).hash(&mut h);
+        }
+        w.bodies.quat[b].to_array().map(f64::to_bits).hash(&mut h);
+    }
+    h.finish()
+}
+
+fn run(threads: usize) -> (u64, usize) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut w = world();
+        for _ in 0..3000 {
+            w.step();
+        }
+        (state_hash(&w), w.last_pair_contacts + w.last_wall_contacts)
+    })
+}
+
+#[test]
+fn bit_identical_with_any_thread_count() {
+    let (one, contacts) = run(1);
+    assert!(
+        contacts > 50,
+        "the scene must have many contacts to test anything (got {contacts})"
+    );
+    assert_eq!(one, run(2).0);
+    assert_eq!(one, run(3).0);
+    assert_eq!(one, run(1).0, "a rerun must agree too");
+}
