@@ -22,6 +22,10 @@ pub struct Bodies {
     pub mass_kg: Vec<f64>,
     /// Principal moments of inertia, kg·m².
     pub inertia_kg_m2: Vec<DVec3>,
+    /// Reciprocal principal moments, 1/(kg·m²); zero where a moment is zero.
+    pub inv_inertia: Vec<DVec3>,
+    /// Reciprocal mass, 1/kg.
+    pub inv_mass: Vec<f64>,
     /// Total force of the last evaluation (contacts, gravity, applied), N.
     pub force: Vec<DVec3>,
     /// Total torque of the last evaluation about the centre of mass, N·m.
@@ -89,19 +93,20 @@ impl Bodies {
         self.pos.is_empty()
     }
 
-    /// Angular velocity from world angular momentum: ω = A I⁻¹ Aᵀ L (zero moments give zero components).
+    /// Angular velocity from world angular momentum: ω = A I⁻¹ Aᵀ L, with `inv_inertia` the reciprocal
+    /// principal moments (zero moments give zero components).
     #[inline]
-    pub fn omega_from(quat: DQuat, inertia: DVec3, ang_mom: DVec3) -> DVec3 {
-        if inertia.x == inertia.y && inertia.y == inertia.z && inertia.x > 0.0 {
-            return ang_mom / inertia.x;
+    pub fn omega_from(quat: DQuat, inv_inertia: DVec3, ang_mom: DVec3) -> DVec3 {
+        if inv_inertia.x == inv_inertia.y && inv_inertia.y == inv_inertia.z {
+            return ang_mom * inv_inertia.x;
         }
-        let body = quat.inverse() * ang_mom;
-        let inv = |l: f64, i: f64| if i > 0.0 { l / i } else { 0.0 };
-        quat * DVec3::new(
-            inv(body.x, inertia.x),
-            inv(body.y, inertia.y),
-            inv(body.z, inertia.z),
-        )
+        quat * (inv_inertia * (quat.inverse() * ang_mom))
+    }
+
+    /// Reciprocal principal moments, zero for a zero moment.
+    pub fn reciprocal_inertia(inertia: DVec3) -> DVec3 {
+        let inv = |i: f64| if i > 0.0 { 1.0 / i } else { 0.0 };
+        DVec3::new(inv(inertia.x), inv(inertia.y), inv(inertia.z))
     }
 
     /// Rotational kinetic energy ½ Σ L_k²/I_k, J.
@@ -134,11 +139,15 @@ pub(crate) fn push_body(bodies: &mut Bodies, spheres: &mut Spheres, spec: &BodyS
     bodies.quat.push(quat);
     bodies.vel.push(spec.velocity);
     bodies.ang_mom.push(ang_mom);
+    let inv_inertia = Bodies::reciprocal_inertia(inertia);
+    let mass = mp.volume_m3 * spec.density_kg_m3;
     bodies
         .omega
-        .push(Bodies::omega_from(quat, inertia, ang_mom));
-    bodies.mass_kg.push(mp.volume_m3 * spec.density_kg_m3);
+        .push(Bodies::omega_from(quat, inv_inertia, ang_mom));
+    bodies.mass_kg.push(mass);
     bodies.inertia_kg_m2.push(inertia);
+    bodies.inv_inertia.push(inv_inertia);
+    bodies.inv_mass.push(1.0 / mass);
     bodies.force.push(DVec3::ZERO);
     bodies.torque.push(DVec3::ZERO);
     bodies.applied_force.push(DVec3::ZERO);

@@ -30,7 +30,7 @@ pub fn richardson(q: DQuat, ang_mom: DVec3, omega: DVec3, inertia: DVec3, dt_s: 
     let wq = omega_times(omega, q);
     let q_full = (q + wq * dtq).normalize();
     let mut q_half = (q + wq * (0.5 * dtq)).normalize();
-    let w_half = Bodies::omega_from(q_half, inertia, ang_mom);
+    let w_half = Bodies::omega_from(q_half, Bodies::reciprocal_inertia(inertia), ang_mom);
     q_half = (q_half + omega_times(w_half, q_half) * (0.5 * dtq)).normalize();
     (q_half * 2.0 - q_full).normalize()
 }

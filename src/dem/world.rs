@@ -118,6 +118,8 @@ pub struct World {
     pub times: PhaseTimes,
     neighbors: NeighborList,
     wall_history: Vec<ContactHistory>,
+    /// Per sphere, which wall history slots may be non-zero (bit w for wall w).
+    wall_mask: Vec<u64>,
     wall_slots: usize,
     pair_out: Vec<PairForces>,
     sphere_load: Vec<SphereLoad>,
@@ -144,6 +146,7 @@ impl World {
             last_wall_contacts: 0,
             times: PhaseTimes::default(),
             wall_history: Vec::new(),
+            wall_mask: Vec::new(),
             wall_slots: 0,
             pair_out: Vec::new(),
             sphere_load: Vec::new(),
@@ -213,6 +216,8 @@ impl World {
             self.wall_history = history;
             self.wall_slots = slots;
         }
+        // Wall indices only grow, so the bits of existing spheres stay valid; new spheres start clear.
+        self.wall_mask.resize(n, 0);
         self.sphere_load.resize(n, SphereLoad::default());
         self.include = self
             .spheres
@@ -276,11 +281,13 @@ impl World {
             vel,
             ang_mom,
             omega,
-            mass_kg,
+            inv_mass,
             inertia_kg_m2,
+            inv_inertia,
             force,
             torque,
             active,
+            sphere_count,
             ..
         } = &mut self.bodies;
         (pos, quat, vel, ang_mom, omega)
@@ -291,13 +298,22 @@ impl World {
                 if !active[b] {
                     return;
                 }
-                *v += force[b] * (h / mass_kg[b]);
+                *v += force[b] * (h * inv_mass[b]);
                 *l += torque[b] * h;
                 *x += *v * dt;
-                let inertia = inertia_kg_m2[b];
-                let w_start = Bodies::omega_from(*q, inertia, *l);
-                *q = rotate_body(scheme, *q, *l, w_start, inertia, dt);
-                *w = Bodies::omega_from(*q, inertia, *l);
+                let inv = inv_inertia[b];
+                if inv.x == inv.y && inv.y == inv.z {
+                    // Isotropic: ω = L/I needs no orientation, and a lone sphere's orientation is invisible,
+                    // so only clumps carry theirs along.
+                    *w = *l * inv.x;
+                    if sphere_count[b] > 1 {
+                        *q = rotate_body(scheme, *q, *l, *w, inertia_kg_m2[b], dt);
+                    }
+                } else {
+                    let w_start = Bodies::omega_from(*q, inv, *l);
+                    *q = rotate_body(scheme, *q, *l, w_start, inertia_kg_m2[b], dt);
+                    *w = Bodies::omega_from(*q, inv, *l);
+                }
             });
     }
 
@@ -401,19 +417,34 @@ impl World {
         } else {
             self.wall_history
                 .par_chunks_mut(slots)
+                .zip(self.wall_mask.par_iter_mut())
                 .zip(self.sphere_load.par_iter_mut())
                 .enumerate()
                 .with_min_len(512)
-                .map(|(s, (history, load))| {
+                .map(|(s, ((history, mask), load))| {
                     *load = SphereLoad::default();
                     if !include[s] {
                         return 0usize;
                     }
-                    let side = Self::side(bodies, spheres, s);
+                    let (x, r) = (spheres.pos[s], spheres.radius_m[s]);
+                    let mut side = None;
                     let mut count = 0;
-                    for (w, (wall, h)) in walls.iter().zip(history.iter_mut()).enumerate() {
-                        let _ = w;
-                        let scratch = match wall.touch(side.pos, side.radius_m) {
+                    for (w, wall) in walls.iter().enumerate() {
+                        // Bit w of the mask says whether history slot w holds anything; walls past the
+                        // 64th are always treated as possibly holding history.
+                        let bit = if w < 64 { 1u64 << w } else { 0 };
+                        let touch = wall.touch(x, r);
+                        let side = match touch {
+                            Some(_) => *side.get_or_insert_with(|| Self::side(bodies, spheres, s)),
+                            None => {
+                                if *mask & bit != 0 || bit == 0 {
+                                    history[w] = ContactHistory::default();
+                                    *mask &= !bit;
+                                }
+                                continue;
+                            }
+                        };
+                        let scratch = match touch {
                             Some(WallTouch::Plane(normal, delta)) => Some(sphere_wall_with_normal(
                                 &side,
                                 normal,
@@ -424,12 +455,16 @@ impl World {
                             None => None,
                         };
                         let Some(mut scratch) = scratch else {
-                            *h = ContactHistory::default();
+                            if *mask & bit != 0 || bit == 0 {
+                                history[w] = ContactHistory::default();
+                                *mask &= !bit;
+                            }
                             continue;
                         };
                         let p =
                             &dense[spheres.material[s] as usize * n_mat + wall.material as usize];
-                        let f = model.evaluate(p, &mut scratch, h, dt);
+                        let f = model.evaluate(p, &mut scratch, &mut history[w], dt);
+                        *mask |= bit;
                         load.force += f.force_i;
                         load.torque += f.torque_i;
                         load.roll += f.roll_i;
@@ -460,7 +495,9 @@ impl World {
             ang_mom,
             omega,
             mass_kg,
+            inv_mass,
             inertia_kg_m2,
+            inv_inertia,
             force,
             torque,
             applied_force,
@@ -511,9 +548,9 @@ impl World {
                 *f_out = f;
                 *t_out = t;
                 if dt > 0.0 {
-                    *v += f * (h / mass_kg[b]);
+                    *v += f * (h * inv_mass[b]);
                     *l += t * h;
-                    *w = Bodies::omega_from(quat[b], inertia_kg_m2[b], *l);
+                    *w = Bodies::omega_from(quat[b], inv_inertia[b], *l);
                 }
             });
     }
