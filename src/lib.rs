@@ -5,4 +5,6 @@
 
 pub mod dem;
 pub mod experiment;
+pub mod fsutil;
+pub mod imaging;
 pub mod rng;

@@ -2,6 +2,8 @@
 
 mod bench;
 mod impact;
+mod measure;
+mod run;
 mod verify;
 
 use clap::{Parser, Subcommand};
@@ -32,6 +34,10 @@ pub enum Command {
     Verify(verify::VerifyArgs),
     /// Engine throughput on a settled bed of spheres (the LIGGGHTS benchmark bed).
     Bench(bench::BenchArgs),
+    /// One bottomless-cylinder lift, imaged and measured.
+    Run(run::RunArgs),
+    /// The angle of repose of a heap in a photo or silhouette image.
+    Measure(measure::MeasureArgs),
 }
 
 /// Runs `f` on a rayon pool of `threads` workers (all cores when `None`).
@@ -64,5 +70,7 @@ pub fn run(command: Command) -> anyhow::Result<i32> {
         Command::Impact(args) => impact::run(args),
         Command::Verify(args) => verify::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Run(args) => run::run(args),
+        Command::Measure(args) => measure::run(args),
     }
 }

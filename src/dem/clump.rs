@@ -45,6 +45,25 @@ pub struct MassProperties {
     pub principal_offsets_m: Vec<DVec3>,
 }
 
+impl MassProperties {
+    /// The properties of the template scaled uniformly by `factor` (V ∝ s³, I ∝ s⁵, lengths ∝ s).
+    pub fn scaled(&self, factor: f64) -> Self {
+        let s5 = factor.powi(5);
+        Self {
+            volume_m3: self.volume_m3 * factor.powi(3),
+            center_of_mass_m: self.center_of_mass_m * factor,
+            principal_inertia_m5: self.principal_inertia_m5 * s5,
+            template_from_principal: self.template_from_principal,
+            inertia_tensor_m5: self.inertia_tensor_m5 * s5,
+            principal_offsets_m: self
+                .principal_offsets_m
+                .iter()
+                .map(|o| *o * factor)
+                .collect(),
+        }
+    }
+}
+
 impl ClumpTemplate {
     /// A single sphere of radius `radius_m`.
     pub fn sphere(radius_m: f64) -> Self {

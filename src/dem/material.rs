@@ -6,6 +6,7 @@ use crate::dem::DemError;
 
 /// Elastic and inertial properties of one material, as EDEM takes them (shear modulus and Poisson's ratio).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Material {
     /// Poisson's ratio ν, dimensionless, 0 ≤ ν < 0.5.
     pub poisson: f64,
@@ -74,6 +75,7 @@ pub(crate) fn check_range(
 
 /// Contact properties of one material pair.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Interaction {
     /// Coefficient of restitution e, 0 < e ≤ 1.
     pub restitution: f64,

@@ -1,5 +1,10 @@
-//! Experiments built on the engine: impacts, the verification suite, the benchmark bed.
+//! Experiments built on the engine: the cylinder lift, impacts, the verification suite, the benchmark bed.
 
 pub mod bench;
+pub mod heap;
 pub mod impact;
+pub mod lift;
+pub mod preset;
+pub mod recording;
+pub mod run;
 pub mod verify;

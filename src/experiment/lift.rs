@@ -1,0 +1,491 @@
+//! The bottomless-cylinder lift (the paper's §1.2.2 3–4): fill, settle, lift, settle, then image the heap.
+//!
+//! Stop rules (all in the preset's `[stop]` and `[cylinder]`):
+//! - fill ends when the factory has made `particles.count` clumps (or `fill_mass_kg`);
+//! - settle lasts at least `settle_min_s`, then ends when the mean kinetic energy per clump (translation +
+//!   rotation) is below `rest_ke_per_clump_j`, or at `settle_max_s`;
+//! - the lift moves the cylinder up at `lift_speed_m_s` until its bottom rim is `clearance_m` above the top of
+//!   the highest sphere, or after `lift_max_m`; the cylinder is then removed;
+//! - the final settle follows the settle rule with `post_min_s` and `post_max_s`.
+//!
+//! Clumps whose centre of mass falls 5 cm below the plate (off its edge) are removed and counted.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use glam::{DQuat, DVec3};
+use serde::Serialize;
+
+use super::preset::{LoadedPreset, TemplateFile};
+use super::recording::{Header, RecordingError, RecordingWriter, recorded_template};
+use crate::dem::timestep::rayleigh_time_step_s;
+use crate::dem::walls::{Wall, WallShape};
+use crate::dem::{BodySpec, DemError, MassProperties, PairTable, World, WorldConfig};
+use crate::rng::SeededRng;
+
+/// Errors of an experiment run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Engine set-up refused.
+    #[error(transparent)]
+    Dem(#[from] DemError),
+    /// Recording I/O.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    /// The run was cancelled.
+    #[error("cancelled")]
+    Cancelled,
+    /// The simulation failed (blow-up, no end).
+    #[error("simulation failed: {0}")]
+    Failed(String),
+}
+
+/// Phases of a lift, in order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// The factory fills the cylinder.
+    Fill,
+    /// The filled column comes to rest.
+    Settle,
+    /// The cylinder rises.
+    Lift,
+    /// The heap comes to rest after the cylinder left.
+    Post,
+}
+
+impl Phase {
+    /// Code used in recordings.
+    pub fn code(self) -> u8 {
+        match self {
+            Phase::Fill => 0,
+            Phase::Settle => 1,
+            Phase::Lift => 2,
+            Phase::Post => 3,
+        }
+    }
+
+    /// Name for people.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Fill => "fill",
+            Phase::Settle => "settle",
+            Phase::Lift => "lift",
+            Phase::Post => "settle after lift",
+        }
+    }
+}
+
+/// What a progress report carries.
+#[derive(Clone, Debug, Serialize)]
+pub struct Progress {
+    /// Current phase.
+    pub phase: Phase,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Steps so far.
+    pub steps: u64,
+    /// Clumps in the simulation.
+    pub clumps: usize,
+    /// Clumps removed (fell off the plate).
+    pub removed: usize,
+    /// Mean kinetic energy per clump, J.
+    pub ke_per_clump_j: f64,
+    /// Height of the cylinder's bottom rim, m.
+    pub rim_z_m: f64,
+    /// Rough fraction of the whole run done, 0..1 (for ETA display).
+    pub fraction: f64,
+}
+
+/// When a phase started.
+#[derive(Clone, Debug, Serialize)]
+pub struct PhaseMark {
+    /// The phase.
+    pub phase: Phase,
+    /// Simulated time at its start, s.
+    pub start_s: f64,
+    /// Step at its start.
+    pub start_step: u64,
+}
+
+/// Options of one run beyond the preset.
+#[derive(Default)]
+pub struct LiftOptions<'a> {
+    /// Where to write the recording (none: no recording).
+    pub recording: Option<PathBuf>,
+    /// Set to stop the run.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+/// The finished lift.
+pub struct LiftOutcome {
+    /// Final state.
+    pub world: World,
+    /// Per-body template scale.
+    pub scales: Vec<f32>,
+    /// Phase starts.
+    pub phases: Vec<PhaseMark>,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+    /// The recording written, if any.
+    pub recording: Option<PathBuf>,
+    /// Recorded frames.
+    pub frames: u64,
+}
+
+/// Height of the kill plane below the plate, m.
+const KILL_DEPTH_M: f64 = 0.05;
+/// Steps between checks of the stop rules.
+const CHECK_EVERY: u64 = 50;
+
+/// A uniformly distributed random orientation (Shoemake 1992).
+fn random_orientation(rng: &mut SeededRng) -> DQuat {
+    let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
+    let tau = std::f64::consts::TAU;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    DQuat::from_xyzw(
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+        b * (tau * u3).cos(),
+    )
+    .normalize()
+}
+
+/// Runs one lift as the preset describes; `progress` is called at every recorded frame.
+pub fn run_lift(
+    preset: &LoadedPreset,
+    options: LiftOptions<'_>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<LiftOutcome, RunError> {
+    let started = Instant::now();
+    let p = &preset.preset;
+    let template = TemplateFile::find(&p.particles.template, &preset.dir)
+        .map_err(|e| RunError::Failed(e.to_string()))?;
+    let unit = template.clump().mass_properties(120)?;
+    let radii_ref: Vec<f64> = template.spheres.iter().map(|s| s.radius_m).collect();
+    let scale_min = p.particles.size_min_m / template.reference_size_m;
+    let scale_max = p.particles.size_max_m / template.reference_size_m;
+    let r_min = radii_ref.iter().copied().fold(f64::INFINITY, f64::min) * scale_min;
+    let bound_ref = template
+        .clump()
+        .bounding_radius_about(unit.center_of_mass_m);
+
+    let mut table = PairTable::default();
+    let coal = table.add_material(p.materials.coal);
+    let steel = table.add_material(p.materials.steel);
+    table.set_interaction(coal, coal, &p.interactions.coal_coal);
+    table.set_interaction(coal, steel, &p.interactions.coal_steel);
+    let dt = p.numerics.dt_fraction_of_rayleigh * rayleigh_time_step_s(r_min, &p.materials.coal);
+    let config = WorldConfig {
+        dt_s: dt,
+        model: p.contact_model(),
+        skin_m: p.numerics.skin_m,
+        kill_below_z_m: Some(-KILL_DEPTH_M),
+        ..WorldConfig::default()
+    };
+    let mut world = World::new(table, config);
+    world.add_wall(Wall::fixed(
+        WallShape::Plate {
+            center: DVec3::ZERO,
+            size_m: p.plate.size_m,
+        },
+        steel,
+    ));
+    let cylinder = world.add_wall(Wall::fixed(
+        WallShape::Cylinder {
+            base_center: DVec3::ZERO,
+            radius_m: 0.5 * p.cylinder.diameter_m,
+            height_m: p.cylinder.height_m,
+        },
+        steel,
+    ));
+
+    let header = Header {
+        templates: vec![recorded_template(&unit.principal_offsets_m, &radii_ref)],
+        dt_s: dt,
+        cylinder_radius_m: 0.5 * p.cylinder.diameter_m,
+        cylinder_height_m: p.cylinder.height_m,
+        plate_size_m: p.plate.size_m,
+    };
+    let mut writer = match &options.recording {
+        Some(path) => Some(RecordingWriter::create(path, &header)?),
+        None => None,
+    };
+    let result = simulate(
+        &mut world,
+        preset,
+        &unit,
+        &radii_ref,
+        (scale_min, scale_max),
+        bound_ref,
+        cylinder,
+        &mut writer,
+        &options,
+        progress,
+    );
+    match (result, writer) {
+        (Ok((scales, phases)), writer) => {
+            let frames = writer.as_ref().map(RecordingWriter::frames).unwrap_or(0);
+            let recording = match writer {
+                Some(w) => Some(w.finish()?),
+                None => None,
+            };
+            Ok(LiftOutcome {
+                world,
+                scales,
+                phases,
+                wall_time_s: started.elapsed().as_secs_f64(),
+                recording,
+                frames,
+            })
+        }
+        (Err(e), writer) => {
+            if let Some(w) = writer {
+                w.abandon();
+            }
+            Err(e)
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn simulate(
+    world: &mut World,
+    preset: &LoadedPreset,
+    unit: &MassProperties,
+    radii_ref: &[f64],
+    (scale_min, scale_max): (f64, f64),
+    bound_ref: f64,
+    cylinder: usize,
+    writer: &mut Option<RecordingWriter>,
+    options: &LiftOptions<'_>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Vec<f32>, Vec<PhaseMark>), RunError> {
+    let p = &preset.preset;
+    let dt = world.config.dt_s;
+    let mut rng = SeededRng::new(p.numerics.seed);
+    let mut scales: Vec<f32> = Vec::new();
+    let factory_z = p.cylinder.height_m + p.factory.above_rim_m;
+    let half = 0.5 * p.factory.size_m;
+    let fill_done = |world: &World, made: usize| {
+        if p.particles.fill_mass_kg > 0.0 {
+            world.bodies.mass_kg.iter().sum::<f64>() >= p.particles.fill_mass_kg
+        } else {
+            made >= p.particles.count
+        }
+    };
+    let expected_count = if p.particles.fill_mass_kg > 0.0 {
+        let mean_mass = unit.volume_m3
+            * (0.5 * (scale_min + scale_max)).powi(3)
+            * p.materials.coal.density_kg_m3;
+        (p.particles.fill_mass_kg / mean_mass).ceil().max(1.0)
+    } else {
+        p.particles.count as f64
+    };
+    // Rough schedule for the fraction-done estimate.
+    let t_fill = expected_count / p.factory.rate_per_s + 0.5;
+    let t_lift = 0.5 * p.cylinder.height_m / p.cylinder.lift_speed_m_s;
+    let t_total = t_fill + p.stop.settle_min_s + t_lift + p.stop.post_min_s + 0.5;
+    let t_limit = 3.0 * t_fill
+        + 10.0
+        + p.stop.settle_max_s
+        + p.cylinder.lift_max_m / p.cylinder.lift_speed_m_s
+        + p.stop.post_max_s;
+
+    let insert_interval = 0.02f64.max(dt);
+    let mut next_insert = 0.0;
+    let mut owed = 0.0f64;
+    let mut made = 0usize;
+    let mut phase = Phase::Fill;
+    let mut phase_start = 0.0;
+    let mut phases = vec![PhaseMark {
+        phase,
+        start_s: 0.0,
+        start_step: 0,
+    }];
+    let mut lift_start_z = 0.0;
+    let mut next_frame = 0.0;
+    let mut ke_per_clump = 0.0;
+
+    loop {
+        let t = world.time_s;
+        if phase == Phase::Fill && t >= next_insert {
+            owed += p.factory.rate_per_s * insert_interval;
+            let mut tries = 0;
+            while owed >= 1.0 && tries < 40 && !fill_done(world, made) {
+                tries += 1;
+                let scale = rng.range(scale_min, scale_max);
+                let r_bound = bound_ref * scale;
+                let lo = DVec3::new(-half + r_bound, -half + r_bound, factory_z + r_bound);
+                let hi = DVec3::new(
+                    half - r_bound,
+                    half - r_bound,
+                    (factory_z + p.factory.extrude_m - r_bound).max(factory_z + r_bound),
+                );
+                let pos = DVec3::new(
+                    rng.range(lo.x, hi.x),
+                    rng.range(lo.y, hi.y),
+                    rng.range(lo.z, hi.z),
+                );
+                let orientation = random_orientation(&mut rng);
+                let free = (0..world.bodies.len()).all(|b| {
+                    !world.bodies.active[b] || {
+                        let other = bound_ref * f64::from(scales[b]);
+                        (world.bodies.pos[b] - pos).length() > other + r_bound
+                    }
+                });
+                if !free {
+                    continue;
+                }
+                let mp = unit.scaled(scale);
+                let radii: Vec<f64> = radii_ref.iter().map(|r| r * scale).collect();
+                world.add_body(&BodySpec {
+                    mass_properties: &mp,
+                    radii_m: &radii,
+                    density_kg_m3: p.materials.coal.density_kg_m3,
+                    material: 0,
+                    position: pos,
+                    orientation,
+                    velocity: DVec3::new(0.0, 0.0, -p.factory.insert_speed_m_s),
+                    omega: DVec3::ZERO,
+                    tag: 0,
+                });
+                scales.push(scale as f32);
+                made += 1;
+                owed -= 1.0;
+            }
+            next_insert += insert_interval;
+        }
+
+        world.step();
+
+        if world.steps % CHECK_EVERY == 0 {
+            if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                return Err(RunError::Cancelled);
+            }
+            let active = world.bodies.active.iter().filter(|a| **a).count().max(1);
+            ke_per_clump = world.bodies.kinetic_energy() / active as f64;
+            if !ke_per_clump.is_finite() {
+                return Err(RunError::Failed(format!(
+                    "non-finite kinetic energy at t = {:.4} s (step {}); try a smaller numerics.dt_fraction_of_rayleigh",
+                    world.time_s, world.steps
+                )));
+            }
+            let t = world.time_s;
+            let at_rest = ke_per_clump < p.stop.rest_ke_per_clump_j;
+            let next = match phase {
+                Phase::Fill if fill_done(world, made) => Some(Phase::Settle),
+                Phase::Settle
+                    if t - phase_start >= p.stop.settle_min_s
+                        && (at_rest || t - phase_start >= p.stop.settle_max_s) =>
+                {
+                    lift_start_z = cylinder_base_z(world, cylinder);
+                    world.walls[cylinder].velocity_m_s =
+                        DVec3::new(0.0, 0.0, p.cylinder.lift_speed_m_s);
+                    Some(Phase::Lift)
+                }
+                Phase::Lift => {
+                    let rim = cylinder_base_z(world, cylinder);
+                    let top = world
+                        .spheres
+                        .pos
+                        .iter()
+                        .zip(&world.spheres.radius_m)
+                        .zip(&world.spheres.body)
+                        .filter(|((_, _), b)| world.bodies.active[**b as usize])
+                        .map(|((x, r), _)| x.z + r)
+                        .fold(0.0, f64::max);
+                    if rim > top + p.cylinder.clearance_m
+                        || rim - lift_start_z >= p.cylinder.lift_max_m
+                    {
+                        world.walls[cylinder].velocity_m_s = DVec3::ZERO;
+                        world.walls[cylinder].active = false;
+                        Some(Phase::Post)
+                    } else {
+                        None
+                    }
+                }
+                Phase::Post
+                    if t - phase_start >= p.stop.post_min_s
+                        && (at_rest || t - phase_start >= p.stop.post_max_s) =>
+                {
+                    record(world, writer, &scales, phase, cylinder)?;
+                    report(world, phase, ke_per_clump, cylinder, 1.0, progress);
+                    return Ok((scales, phases));
+                }
+                _ => None,
+            };
+            if let Some(next) = next {
+                phase = next;
+                phase_start = t;
+                phases.push(PhaseMark {
+                    phase,
+                    start_s: t,
+                    start_step: world.steps,
+                });
+            }
+            if t > t_limit {
+                return Err(RunError::Failed(format!(
+                    "the run did not come to rest within {t_limit:.1} s of simulated time"
+                )));
+            }
+        }
+        if world.time_s >= next_frame {
+            record(world, writer, &scales, phase, cylinder)?;
+            report(
+                world,
+                phase,
+                ke_per_clump,
+                cylinder,
+                (world.time_s / t_total).min(0.99),
+                progress,
+            );
+            next_frame += p.numerics.record_interval_s;
+        }
+    }
+}
+
+fn cylinder_base_z(world: &World, cylinder: usize) -> f64 {
+    match world.walls[cylinder].shape {
+        WallShape::Cylinder { base_center, .. } => base_center.z,
+        _ => 0.0,
+    }
+}
+
+fn record(
+    world: &World,
+    writer: &mut Option<RecordingWriter>,
+    scales: &[f32],
+    phase: Phase,
+    cylinder: usize,
+) -> Result<(), RunError> {
+    if let Some(w) = writer {
+        let cyl = world.walls[cylinder]
+            .active
+            .then(|| cylinder_base_z(world, cylinder));
+        w.frame(world, scales, phase.code(), cyl)?;
+    }
+    Ok(())
+}
+
+fn report(
+    world: &World,
+    phase: Phase,
+    ke: f64,
+    cylinder: usize,
+    fraction: f64,
+    progress: &mut dyn FnMut(&Progress),
+) {
+    progress(&Progress {
+        phase,
+        sim_time_s: world.time_s,
+        steps: world.steps,
+        clumps: world.bodies.active.iter().filter(|a| **a).count(),
+        removed: world.removed_bodies,
+        ke_per_clump_j: ke,
+        rim_z_m: cylinder_base_z(world, cylinder),
+        fraction,
+    });
+}

@@ -1,0 +1,852 @@
+//! Presets: the TOML description of one bottomless-cylinder lift, with `--set` overrides and range checks.
+//!
+//! Keys the interface contract names (interfaces.md) are required in every preset; the sections
+//! `[factory]`, `[stop]`, `[imaging]` and `[contact]` and some keys have documented defaults. Unknown keys,
+//! malformed TOML and out-of-range values are refused with the file, the key, the value and the allowed range.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::dem::contact::{CdtOptions, ContactModel, EpsdOptions, RollingModel};
+use crate::dem::{ClumpTemplate, Interaction, Material, TemplateSphere};
+
+/// A refusal of a preset, a template or an override.
+#[derive(Debug, thiserror::Error)]
+pub enum PresetError {
+    /// The file cannot be read.
+    #[error("{file}: cannot read: {message}")]
+    Unreadable {
+        /// The file.
+        file: String,
+        /// Why.
+        message: String,
+    },
+    /// Malformed TOML, an unknown key or a value of the wrong type.
+    #[error("{file}: {message}")]
+    Malformed {
+        /// The file.
+        file: String,
+        /// What is wrong, with the key.
+        message: String,
+    },
+    /// A value outside its allowed range.
+    #[error("{file}: {key} = {value} is out of range (allowed: {allowed})")]
+    OutOfRange {
+        /// The file.
+        file: String,
+        /// Dotted key.
+        key: String,
+        /// The value given.
+        value: String,
+        /// The allowed range.
+        allowed: String,
+    },
+    /// A `--set` override that names no key of the preset or is not `KEY=VALUE`.
+    #[error("--set {set}: {message}")]
+    BadOverride {
+        /// The override as given.
+        set: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// `[materials]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Materials {
+    /// The bulk material.
+    pub coal: Material,
+    /// The cylinder and plate.
+    pub steel: Material,
+}
+
+/// `[interactions]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Interactions {
+    /// Particle–particle.
+    pub coal_coal: Interaction,
+    /// Particle–wall.
+    pub coal_steel: Interaction,
+}
+
+/// `[particles]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Particles {
+    /// Clump template name (a `.toml` in the preset's folder, its `templates/`, `assets/templates/`, or built in).
+    pub template: String,
+    /// Smallest particle size (intermediate bounding-box dimension), m.
+    pub size_min_m: f64,
+    /// Largest particle size, m; sizes are uniform in [min, max].
+    pub size_max_m: f64,
+    /// Number of clumps the factory makes (used when `fill_mass_kg` is 0).
+    #[serde(default = "default_count")]
+    pub count: usize,
+    /// Mass to fill instead of a count, kg (0: use `count`).
+    #[serde(default)]
+    pub fill_mass_kg: f64,
+}
+
+fn default_count() -> usize {
+    330
+}
+
+/// `[cylinder]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cylinder {
+    /// Inner diameter, m.
+    pub diameter_m: f64,
+    /// Height, m.
+    pub height_m: f64,
+    /// Lift speed, m/s.
+    pub lift_speed_m_s: f64,
+    /// Stop lifting after this distance at most, m.
+    #[serde(default = "default_lift_max")]
+    pub lift_max_m: f64,
+    /// Stop lifting once the rim is this far above the top of the highest sphere, m.
+    #[serde(default = "default_clearance")]
+    pub clearance_m: f64,
+}
+
+fn default_lift_max() -> f64 {
+    0.40
+}
+fn default_clearance() -> f64 {
+    0.02
+}
+
+/// `[plate]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Plate {
+    /// Side of the square plate, m.
+    pub size_m: f64,
+}
+
+/// `[factory]`: the virtual insertion plane above the cylinder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Factory {
+    /// Side of the square factory plane, m (the paper: 90 mm).
+    pub size_m: f64,
+    /// Height of the plane above the cylinder's top rim, m.
+    pub above_rim_m: f64,
+    /// Depth of the insertion volume above the plane, m.
+    pub extrude_m: f64,
+    /// Clumps generated per second.
+    pub rate_per_s: f64,
+    /// Downward speed of new clumps, m/s.
+    pub insert_speed_m_s: f64,
+}
+
+impl Default for Factory {
+    fn default() -> Self {
+        Self {
+            size_m: 0.09,
+            above_rim_m: 0.01,
+            extrude_m: 0.06,
+            rate_per_s: 150.0,
+            insert_speed_m_s: 1.0,
+        }
+    }
+}
+
+/// `[numerics]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Numerics {
+    /// Time step as a fraction of the Rayleigh step of the smallest sphere element.
+    pub dt_fraction_of_rayleigh: f64,
+    /// Seed of sizes, orientations and insertion places.
+    pub seed: u64,
+    /// Verlet skin, m.
+    #[serde(default = "default_skin")]
+    pub skin_m: f64,
+    /// Simulated time between recorded frames, s.
+    #[serde(default = "default_record_interval")]
+    pub record_interval_s: f64,
+}
+
+fn default_skin() -> f64 {
+    0.002
+}
+fn default_record_interval() -> f64 {
+    0.02
+}
+
+/// `[contact]`: which model variant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Contact {
+    /// "edem" (documented EDEM behaviour) or "liggghts".
+    pub variant: String,
+    /// "cdt", "epsd" or "none".
+    pub rolling: String,
+    /// EPSD viscous damping ratio.
+    pub epsd_damping_ratio: f64,
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Self {
+            variant: "edem".into(),
+            rolling: "cdt".into(),
+            epsd_damping_ratio: 0.3,
+        }
+    }
+}
+
+/// `[stop]`: when each phase ends.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Stop {
+    /// A phase at rest: mean kinetic energy (translation + rotation) per clump below this, J.
+    pub rest_ke_per_clump_j: f64,
+    /// Settling after the fill lasts at least this long, s.
+    pub settle_min_s: f64,
+    /// … and at most this long, s.
+    pub settle_max_s: f64,
+    /// Settling after the lift lasts at least this long, s.
+    pub post_min_s: f64,
+    /// … and at most this long, s.
+    pub post_max_s: f64,
+}
+
+impl Default for Stop {
+    fn default() -> Self {
+        Self {
+            rest_ke_per_clump_j: 1e-6,
+            settle_min_s: 0.3,
+            settle_max_s: 2.0,
+            post_min_s: 0.5,
+            post_max_s: 3.0,
+        }
+    }
+}
+
+/// `[imaging]`: silhouettes and the fit band.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Imaging {
+    /// Pixel size of the silhouettes, m.
+    pub pixel_m: f64,
+    /// The fit band starts at max(band_low_fraction · H, band_low_m) above the plate …
+    pub band_low_fraction: f64,
+    /// … (m; 0 means 1.2 × size_max_m, which excludes single lumps lying on the plate).
+    pub band_low_m: f64,
+    /// … and ends at band_high_fraction · H (H: heap height).
+    pub band_high_fraction: f64,
+}
+
+impl Default for Imaging {
+    fn default() -> Self {
+        Self {
+            pixel_m: 0.0005,
+            band_low_fraction: 0.1,
+            band_low_m: 0.0,
+            band_high_fraction: 0.85,
+        }
+    }
+}
+
+/// A whole preset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Preset {
+    /// Materials.
+    pub materials: Materials,
+    /// Pair interactions.
+    pub interactions: Interactions,
+    /// Particles.
+    pub particles: Particles,
+    /// The bottomless cylinder.
+    pub cylinder: Cylinder,
+    /// The base plate.
+    pub plate: Plate,
+    /// Particle factory.
+    #[serde(default)]
+    pub factory: Factory,
+    /// Numerics.
+    pub numerics: Numerics,
+    /// Contact-model variant.
+    #[serde(default)]
+    pub contact: Contact,
+    /// Stop rules.
+    #[serde(default)]
+    pub stop: Stop,
+    /// Imaging.
+    #[serde(default)]
+    pub imaging: Imaging,
+}
+
+/// A preset with the folder it came from (templates are looked up there first).
+#[derive(Clone, Debug)]
+pub struct LoadedPreset {
+    /// The values.
+    pub preset: Preset,
+    /// The file, for messages.
+    pub file: String,
+    /// Its folder.
+    pub dir: PathBuf,
+}
+
+impl Preset {
+    /// Parses TOML text with overrides `KEY=VALUE`, then validates; `file` names the source in errors.
+    pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Self, PresetError> {
+        let malformed = |message: String| PresetError::Malformed {
+            file: file.to_string(),
+            message,
+        };
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| malformed(e.to_string()))?;
+        let preset: Preset = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| malformed(e.to_string()))?;
+        let preset = if overrides.is_empty() {
+            preset
+        } else {
+            // Overrides apply to the complete table, defaults included, so every documented key can be set.
+            let mut full = toml::Table::try_from(&preset).map_err(|e| malformed(e.to_string()))?;
+            for set in overrides {
+                apply_override(&mut full, set)?;
+            }
+            toml::Value::Table(full)
+                .try_into()
+                .map_err(|e: toml::de::Error| malformed(e.to_string()))?
+        };
+        preset.validate(file)?;
+        Ok(preset)
+    }
+
+    /// Reads and parses a preset file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedPreset, PresetError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| PresetError::Unreadable {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let preset = Self::parse(&text, &file, overrides)?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Ok(LoadedPreset { preset, file, dir })
+    }
+
+    /// Checks every value against its physical range.
+    pub fn validate(&self, file: &str) -> Result<(), PresetError> {
+        let bad = |key: &str, value: String, allowed: &str| PresetError::OutOfRange {
+            file: file.to_string(),
+            key: key.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        };
+        let dem = |e: crate::dem::DemError| match e {
+            crate::dem::DemError::OutOfRange {
+                field,
+                value,
+                allowed,
+            } => bad(&field, value.to_string(), &allowed),
+            other => bad("?", other.to_string(), "-"),
+        };
+        self.materials
+            .coal
+            .validate("materials.coal")
+            .map_err(dem)?;
+        self.materials
+            .steel
+            .validate("materials.steel")
+            .map_err(dem)?;
+        self.interactions
+            .coal_coal
+            .validate("interactions.coal_coal")
+            .map_err(dem)?;
+        self.interactions
+            .coal_steel
+            .validate("interactions.coal_steel")
+            .map_err(dem)?;
+        let check = |key: &str, v: f64, allowed: &str, ok: bool| {
+            if v.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(bad(key, v.to_string(), allowed))
+            }
+        };
+        let p = &self.particles;
+        let c = &self.cylinder;
+        check(
+            "particles.size_min_m",
+            p.size_min_m,
+            "> 0",
+            p.size_min_m > 0.0,
+        )?;
+        check(
+            "particles.size_max_m",
+            p.size_max_m,
+            ">= particles.size_min_m and < cylinder.diameter_m / 2",
+            p.size_max_m >= p.size_min_m && p.size_max_m < 0.5 * c.diameter_m,
+        )?;
+        if p.count == 0 && p.fill_mass_kg <= 0.0 {
+            return Err(bad(
+                "particles.count",
+                "0".into(),
+                ">= 1 (or set particles.fill_mass_kg > 0)",
+            ));
+        }
+        check(
+            "particles.count",
+            p.count as f64,
+            "<= 100000",
+            p.count <= 100_000,
+        )?;
+        check(
+            "particles.fill_mass_kg",
+            p.fill_mass_kg,
+            ">= 0",
+            p.fill_mass_kg >= 0.0,
+        )?;
+        check(
+            "cylinder.diameter_m",
+            c.diameter_m,
+            "> 0 and < plate.size_m",
+            c.diameter_m > 0.0 && c.diameter_m < self.plate.size_m,
+        )?;
+        check("cylinder.height_m", c.height_m, "> 0", c.height_m > 0.0)?;
+        check(
+            "cylinder.lift_speed_m_s",
+            c.lift_speed_m_s,
+            "> 0 and <= 10",
+            c.lift_speed_m_s > 0.0 && c.lift_speed_m_s <= 10.0,
+        )?;
+        check(
+            "cylinder.lift_max_m",
+            c.lift_max_m,
+            "> 0",
+            c.lift_max_m > 0.0,
+        )?;
+        check(
+            "cylinder.clearance_m",
+            c.clearance_m,
+            ">= 0",
+            c.clearance_m >= 0.0,
+        )?;
+        check(
+            "plate.size_m",
+            self.plate.size_m,
+            "> 0",
+            self.plate.size_m > 0.0,
+        )?;
+        let f = &self.factory;
+        check(
+            "factory.size_m",
+            f.size_m,
+            "> particles.size_max_m and <= cylinder.diameter_m / sqrt(2)",
+            f.size_m > p.size_max_m && f.size_m <= c.diameter_m / std::f64::consts::SQRT_2 + 1e-12,
+        )?;
+        check(
+            "factory.above_rim_m",
+            f.above_rim_m,
+            ">= 0",
+            f.above_rim_m >= 0.0,
+        )?;
+        check(
+            "factory.extrude_m",
+            f.extrude_m,
+            ">= particles.size_max_m",
+            f.extrude_m >= p.size_max_m,
+        )?;
+        check(
+            "factory.rate_per_s",
+            f.rate_per_s,
+            "> 0",
+            f.rate_per_s > 0.0,
+        )?;
+        check(
+            "factory.insert_speed_m_s",
+            f.insert_speed_m_s,
+            ">= 0",
+            f.insert_speed_m_s >= 0.0,
+        )?;
+        let n = &self.numerics;
+        check(
+            "numerics.dt_fraction_of_rayleigh",
+            n.dt_fraction_of_rayleigh,
+            "0 < f <= 0.5",
+            n.dt_fraction_of_rayleigh > 0.0 && n.dt_fraction_of_rayleigh <= 0.5,
+        )?;
+        check(
+            "numerics.skin_m",
+            n.skin_m,
+            "> 0 and <= particles.size_min_m",
+            n.skin_m > 0.0 && n.skin_m <= p.size_min_m,
+        )?;
+        check(
+            "numerics.record_interval_s",
+            n.record_interval_s,
+            "> 0 and <= 0.02",
+            n.record_interval_s > 0.0 && n.record_interval_s <= 0.02,
+        )?;
+        let ct = &self.contact;
+        if !["edem", "liggghts"].contains(&ct.variant.as_str()) {
+            return Err(bad(
+                "contact.variant",
+                ct.variant.clone(),
+                "\"edem\" or \"liggghts\"",
+            ));
+        }
+        if !["cdt", "epsd", "none"].contains(&ct.rolling.as_str()) {
+            return Err(bad(
+                "contact.rolling",
+                ct.rolling.clone(),
+                "\"cdt\", \"epsd\" or \"none\"",
+            ));
+        }
+        check(
+            "contact.epsd_damping_ratio",
+            ct.epsd_damping_ratio,
+            ">= 0",
+            ct.epsd_damping_ratio >= 0.0,
+        )?;
+        let s = &self.stop;
+        check(
+            "stop.rest_ke_per_clump_j",
+            s.rest_ke_per_clump_j,
+            "> 0",
+            s.rest_ke_per_clump_j > 0.0,
+        )?;
+        check(
+            "stop.settle_min_s",
+            s.settle_min_s,
+            ">= 0",
+            s.settle_min_s >= 0.0,
+        )?;
+        check(
+            "stop.settle_max_s",
+            s.settle_max_s,
+            ">= stop.settle_min_s",
+            s.settle_max_s >= s.settle_min_s,
+        )?;
+        check("stop.post_min_s", s.post_min_s, ">= 0", s.post_min_s >= 0.0)?;
+        check(
+            "stop.post_max_s",
+            s.post_max_s,
+            ">= stop.post_min_s",
+            s.post_max_s >= s.post_min_s,
+        )?;
+        let im = &self.imaging;
+        check(
+            "imaging.pixel_m",
+            im.pixel_m,
+            "> 0 and <= particles.size_min_m / 4",
+            im.pixel_m > 0.0 && im.pixel_m <= 0.25 * p.size_min_m,
+        )?;
+        check(
+            "imaging.band_low_fraction",
+            im.band_low_fraction,
+            "0 <= f < imaging.band_high_fraction",
+            im.band_low_fraction >= 0.0 && im.band_low_fraction < im.band_high_fraction,
+        )?;
+        check(
+            "imaging.band_low_m",
+            im.band_low_m,
+            ">= 0",
+            im.band_low_m >= 0.0,
+        )?;
+        check(
+            "imaging.band_high_fraction",
+            im.band_high_fraction,
+            "<= 1",
+            im.band_high_fraction <= 1.0,
+        )?;
+        Ok(())
+    }
+
+    /// The contact model this preset asks for.
+    pub fn contact_model(&self) -> ContactModel {
+        let mut model = if self.contact.variant == "liggghts" {
+            ContactModel::liggghts()
+        } else {
+            ContactModel::default()
+        };
+        model.rolling = match self.contact.rolling.as_str() {
+            "none" => RollingModel::None,
+            "epsd" => RollingModel::Epsd(EpsdOptions {
+                viscous_damping_ratio: self.contact.epsd_damping_ratio,
+            }),
+            _ => match model.rolling {
+                RollingModel::Cdt(o) => RollingModel::Cdt(o),
+                _ => RollingModel::Cdt(CdtOptions::default()),
+            },
+        };
+        model
+    }
+
+    /// The lower edge of the fit band for a heap of height `height_m`, m. On a heap so low that the floor
+    /// (band_low_m, or 1.2 particle sizes) reaches the upper edge, only the fraction rule applies.
+    pub fn band_low_m(&self, height_m: f64) -> f64 {
+        let floor = if self.imaging.band_low_m > 0.0 {
+            self.imaging.band_low_m
+        } else {
+            1.2 * self.particles.size_max_m
+        };
+        let by_fraction = self.imaging.band_low_fraction * height_m;
+        if floor < 0.9 * self.imaging.band_high_fraction * height_m {
+            by_fraction.max(floor)
+        } else {
+            by_fraction
+        }
+    }
+}
+
+/// Sets `KEY=VALUE` in `table`; the key must already exist (defaults included) and keep its type.
+fn apply_override(table: &mut toml::Table, set: &str) -> Result<(), PresetError> {
+    let bad = |message: &str| PresetError::BadOverride {
+        set: set.to_string(),
+        message: message.to_string(),
+    };
+    let (key, raw) = set
+        .split_once('=')
+        .ok_or_else(|| bad("expected KEY=VALUE"))?;
+    let key = key.trim().trim_matches('"');
+    let raw = raw.trim();
+    let path: Vec<&str> = key.split('.').collect();
+    let (last, parents) = path.split_last().ok_or_else(|| bad("empty key"))?;
+    let mut here = table;
+    for part in parents {
+        here = here
+            .get_mut(*part)
+            .and_then(toml::Value::as_table_mut)
+            .ok_or_else(|| bad(&format!("no section '{part}' in the preset")))?;
+    }
+    let old = here
+        .get(*last)
+        .ok_or_else(|| bad(&format!("unknown key '{key}'")))?;
+    let parsed: toml::Value = format!("v = {raw}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let value = match (old, parsed) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        (toml::Value::Integer(_), toml::Value::Float(f)) if f.fract() == 0.0 => {
+            toml::Value::Integer(f as i64)
+        }
+        (o, p) if o.type_str() == p.type_str() => p,
+        (o, p) => {
+            return Err(bad(&format!(
+                "'{key}' takes a {}, got a {}",
+                o.type_str(),
+                p.type_str()
+            )));
+        }
+    };
+    here.insert((*last).to_string(), value);
+    Ok(())
+}
+
+/// A clump template file: `name`, `reference_size_m` and `[[spheres]]` with `center_m` and `radius_m`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TemplateFile {
+    /// Template name.
+    pub name: String,
+    /// The size (intermediate bounding-box dimension) at scale 1, m.
+    pub reference_size_m: f64,
+    /// Member spheres, m.
+    pub spheres: Vec<TemplateSphere>,
+}
+
+/// The templates compiled into the binary, usable from any folder.
+const BUILT_IN_TEMPLATES: &[(&str, &str)] = &[(
+    "coal-10-ball",
+    include_str!("../../assets/templates/coal-10-ball.toml"),
+)];
+
+impl TemplateFile {
+    /// Parses a template file's text.
+    pub fn parse(text: &str, file: &str) -> Result<Self, PresetError> {
+        let t: TemplateFile = toml::from_str(text).map_err(|e| PresetError::Malformed {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        if !(t.reference_size_m.is_finite() && t.reference_size_m > 0.0) {
+            return Err(PresetError::OutOfRange {
+                file: file.into(),
+                key: "reference_size_m".into(),
+                value: t.reference_size_m.to_string(),
+                allowed: "> 0".into(),
+            });
+        }
+        t.clump().validate().map_err(|e| PresetError::Malformed {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        Ok(t)
+    }
+
+    /// Finds `name` next to the preset, in its `templates/`, in `assets/templates/`, or among the built-ins.
+    pub fn find(name: &str, preset_dir: &Path) -> Result<Self, PresetError> {
+        let file_name = format!("{name}.toml");
+        let candidates = [
+            preset_dir.join(&file_name),
+            preset_dir.join("templates").join(&file_name),
+            preset_dir
+                .join("..")
+                .join("assets")
+                .join("templates")
+                .join(&file_name),
+            PathBuf::from("assets").join("templates").join(&file_name),
+        ];
+        for path in candidates.iter().filter(|p| p.is_file()) {
+            let text = std::fs::read_to_string(path).map_err(|e| PresetError::Unreadable {
+                file: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+            return Self::parse(&text, &path.display().to_string());
+        }
+        match BUILT_IN_TEMPLATES.iter().find(|(n, _)| *n == name) {
+            Some((n, text)) => Self::parse(text, &format!("built-in template {n}")),
+            None => Err(PresetError::OutOfRange {
+                file: preset_dir.display().to_string(),
+                key: "particles.template".into(),
+                value: name.into(),
+                allowed: "a template file <name>.toml beside the preset, in templates/ or assets/templates/, or coal-10-ball".into(),
+            }),
+        }
+    }
+
+    /// The template at its reference size.
+    pub fn clump(&self) -> ClumpTemplate {
+        ClumpTemplate {
+            name: self.name.clone(),
+            spheres: self.spheres.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+[materials.coal]
+poisson = 0.3
+shear_modulus_pa = 2e8
+density_kg_m3 = 1500
+[materials.steel]
+poisson = 0.29
+shear_modulus_pa = 8e8
+density_kg_m3 = 7800
+[interactions.coal_coal]
+restitution = 0.64
+static_friction = 0.53
+rolling_friction = 0.048
+[interactions.coal_steel]
+restitution = 0.65
+static_friction = 0.38
+rolling_friction = 0.03
+[particles]
+template = "coal-10-ball"
+size_min_m = 0.024
+size_max_m = 0.026
+[cylinder]
+diameter_m = 0.130
+height_m = 0.390
+lift_speed_m_s = 0.01
+[plate]
+size_m = 0.6
+[numerics]
+dt_fraction_of_rayleigh = 0.2
+seed = 1
+"#;
+
+    #[test]
+    fn minimal_preset_parses_with_defaults() {
+        let p = Preset::parse(MINIMAL, "t.toml", &[]).unwrap();
+        assert_eq!(p.particles.count, 330);
+        assert_eq!(p.factory.size_m, 0.09);
+    }
+
+    #[test]
+    fn overrides_reach_defaults_and_keep_types() {
+        let p = Preset::parse(
+            MINIMAL,
+            "t.toml",
+            &[
+                "interactions.coal_coal.rolling_friction=0.03".into(),
+                "factory.rate_per_s=300".into(),
+                "contact.rolling=epsd".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(p.interactions.coal_coal.rolling_friction, 0.03);
+        assert_eq!(p.factory.rate_per_s, 300.0);
+        assert!(matches!(p.contact_model().rolling, RollingModel::Epsd(_)));
+        let e = Preset::parse(MINIMAL, "t.toml", &["cylinder.colour=3".into()]).unwrap_err();
+        assert!(
+            e.to_string().contains("unknown key 'cylinder.colour'"),
+            "{e}"
+        );
+        let e = Preset::parse(MINIMAL, "t.toml", &["particles.template=3".into()]).unwrap_err();
+        assert!(e.to_string().contains("takes a string"), "{e}");
+    }
+
+    #[test]
+    fn refusals_name_file_key_value_and_range() {
+        let e = Preset::parse(
+            &MINIMAL.replace("poisson = 0.3", "poisson = 0.5"),
+            "p.toml",
+            &[],
+        )
+        .unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("p.toml")
+                && msg.contains("materials.coal.poisson")
+                && msg.contains("0.5")
+                && msg.contains("< 0.5"),
+            "{msg}"
+        );
+        let e = Preset::parse(
+            &MINIMAL.replace("shear_modulus_pa = 8e8", "shear_modulus_pa = -8e8"),
+            "p.toml",
+            &[],
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("materials.steel.shear_modulus_pa"),
+            "{e}"
+        );
+        let e = Preset::parse(
+            &MINIMAL.replace("[plate]", "[plate]\ncolour = 1"),
+            "p.toml",
+            &[],
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("colour"), "{e}");
+        let e = Preset::parse("[materials", "p.toml", &[]).unwrap_err();
+        assert!(matches!(e, PresetError::Malformed { .. }));
+        let e = Preset::parse(
+            &MINIMAL.replace("size_max_m = 0.026", "size_max_m = 0.07"),
+            "p.toml",
+            &[],
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("particles.size_max_m"), "{e}");
+    }
+
+    #[test]
+    fn built_in_template_has_the_documented_size() {
+        let t = TemplateFile::find("coal-10-ball", Path::new("/nonexistent")).unwrap();
+        let (lo, hi) = t.clump().bounds();
+        let mut dims = (hi - lo).to_array();
+        dims.sort_by(f64::total_cmp);
+        assert!(
+            (dims[1] - t.reference_size_m).abs() < 1e-6,
+            "intermediate dimension {dims:?}"
+        );
+        assert_eq!(t.spheres.len(), 10);
+    }
+}

@@ -1,0 +1,135 @@
+//! One complete `repose run`: the lift, the heap measurement, and the output files.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::heap::{FlankRecord, flank_records, heap_spheres, measure_views, overlay_png};
+use super::lift::{LiftOptions, PhaseMark, Progress, RunError, run_lift};
+use super::preset::LoadedPreset;
+use crate::fsutil::atomic_write;
+use crate::imaging::{Band, ImagingError};
+
+/// The result document of a run (interfaces.md `repose run`).
+#[derive(Clone, Debug, Serialize)]
+pub struct RunResult {
+    /// Mean of the four flank angles, degrees.
+    pub angle_deg: f64,
+    /// The four flanks.
+    pub flanks: Vec<FlankRecord>,
+    /// Clumps on the plate at the end.
+    pub clumps: usize,
+    /// Their spheres.
+    pub spheres: usize,
+    /// Clumps that fell off the plate.
+    pub removed: usize,
+    /// Steps.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Heap height per view, m.
+    pub heap_height_m: Vec<f64>,
+    /// Fit band per view, m above the plate.
+    pub band_m: Vec<Band>,
+    /// Phase starts.
+    pub phases: Vec<PhaseMark>,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Errors of a whole run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunFailure {
+    /// The simulation.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// Measuring the heap.
+    #[error("measuring the heap: {0}")]
+    Imaging(#[from] ImagingError),
+    /// Writing outputs.
+    #[error("writing {file}: {source}")]
+    Write {
+        /// The file.
+        file: String,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), RunFailure> {
+    atomic_write(path, bytes).map_err(|source| RunFailure::Write {
+        file: path.display().to_string(),
+        source,
+    })
+}
+
+/// Runs the lift of `preset`, measures the heap and writes `recording.rpr`, `overlay-x.png`, `overlay-z.png` and
+/// `result.json` into `out` (when given).
+pub fn run_and_measure(
+    preset: &LoadedPreset,
+    out: Option<&Path>,
+    threads: usize,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunResult, RunFailure> {
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).map_err(|source| RunFailure::Write {
+            file: dir.display().to_string(),
+            source,
+        })?;
+    }
+    let recording = out.map(|d| d.join("recording.rpr"));
+    let outcome = run_lift(preset, LiftOptions { recording, cancel }, progress)?;
+    let spheres = heap_spheres(&outcome.world);
+    let views = measure_views(&spheres, &preset.preset, None)?;
+    let flanks = flank_records(&views);
+    let angle_deg = flanks.iter().map(|f| f.angle_deg).sum::<f64>() / flanks.len().max(1) as f64;
+    let w = &outcome.world;
+    let mut result = RunResult {
+        angle_deg,
+        flanks,
+        clumps: w.bodies.active.iter().filter(|a| **a).count(),
+        spheres: spheres.len(),
+        removed: w.removed_bodies,
+        steps: w.steps,
+        dt_s: w.config.dt_s,
+        sim_time_s: w.time_s,
+        wall_time_s: outcome.wall_time_s,
+        seed: preset.preset.numerics.seed,
+        threads,
+        heap_height_m: views.iter().map(|v| v.measurement.height).collect(),
+        band_m: views.iter().map(|v| v.measurement.band).collect(),
+        phases: outcome.phases.clone(),
+        files: outcome.recording.iter().cloned().collect(),
+    };
+    if let Some(dir) = out {
+        for v in &views {
+            let path = dir.join(format!("overlay-{}.png", v.view.name()));
+            let mut png = Vec::new();
+            overlay_png(v)
+                .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+                .map_err(|e| RunFailure::Write {
+                    file: path.display().to_string(),
+                    source: std::io::Error::other(e),
+                })?;
+            write(&path, &png)?;
+            result.files.push(path);
+        }
+        let path = dir.join("result.json");
+        result.files.push(path.clone());
+        let json = serde_json::to_vec_pretty(&result).map_err(|e| RunFailure::Write {
+            file: path.display().to_string(),
+            source: e.into(),
+        })?;
+        write(&path, &json)?;
+    }
+    Ok(result)
+}

@@ -1,0 +1,158 @@
+//! The heap measurement on synthetic cones of known angle (tolerance 0.5°, as the lift issue asks).
+
+use glam::DVec3;
+use image::{GrayImage, Luma};
+use repose::imaging::Band;
+use repose::imaging::photo::{PhotoOptions, measure_gray};
+use repose::imaging::profile::{Frame, measure_binary};
+use repose::imaging::silhouette::{Silhouette, View};
+use repose::rng::SeededRng;
+
+/// A cone of slope angle `deg` standing on row `base` of an image w pixels wide: true where the pixel centre is inside.
+fn cone(w: u32, base: u32, deg: f64, half_base: f64) -> impl Fn(u32, u32) -> bool {
+    let k = deg.to_radians().tan();
+    let cx = w as f64 / 2.0;
+    move |x, y| {
+        let height = base as f64 - y as f64 + 0.5;
+        let dx = (x as f64 + 0.5 - cx).abs();
+        y <= base && height >= 0.0 && height <= (half_base - dx) * k
+    }
+}
+
+#[test]
+fn binary_cones_read_their_angle() {
+    for deg in [22.0f64, 31.47, 38.0] {
+        let (w, h, base) = (900, 400, 380);
+        let inside = cone(w, base, deg, 380.0);
+        let img = GrayImage::from_fn(w, h, |x, y| Luma([if inside(x, y) { 255 } else { 0 }]));
+        let m = measure_binary(
+            &img,
+            Frame {
+                u0: 0.0,
+                scale: 1.0,
+                base_row: base,
+            },
+            |ht| Band {
+                low: 0.1 * ht,
+                high: 0.85 * ht,
+            },
+        )
+        .unwrap();
+        for f in &m.flanks {
+            assert!(
+                (f.angle_deg - deg).abs() < 0.5,
+                "cone {deg}°: flank {:?} read {:.3}°",
+                f.side,
+                f.angle_deg
+            );
+        }
+        assert!((m.angle_deg - deg).abs() < 0.5);
+    }
+}
+
+/// Spheres stacked on a cone surface, rasterised by the silhouette code: the flank fit through the bumps
+/// recovers the cone angle, and a loose lump on the plate beside the heap does not disturb it.
+#[test]
+fn sphere_cone_silhouette_reads_its_angle() {
+    let deg: f64 = 30.0;
+    let k = deg.to_radians().tan();
+    let (r, base_half) = (0.004f64, 0.15f64);
+    let mut spheres = Vec::new();
+    let mut x = -base_half;
+    while x <= base_half {
+        let top = (base_half - x.abs()) * k;
+        let mut z = r;
+        while z <= top - r * (1.0 + k * k).sqrt() + r {
+            spheres.push((DVec3::new(0.0, x, z), r));
+            z += r;
+        }
+        x += r;
+    }
+    // A stray lump well away from the heap.
+    spheres.push((DVec3::new(0.0, 0.25, 0.012), 0.012));
+    let s = Silhouette::of_spheres(&spheres, View::X, 0.0005, 0.3);
+    let frame = Frame {
+        u0: s.u0_m,
+        scale: s.pixel_m,
+        base_row: s.image.height() - 1,
+    };
+    let m = measure_binary(&s.image, frame, |ht| Band {
+        low: 0.15 * ht,
+        high: 0.85 * ht,
+    })
+    .unwrap();
+    for f in &m.flanks {
+        assert!(
+            (f.angle_deg - deg).abs() < 0.5,
+            "flank {:?} read {:.3}°",
+            f.side,
+            f.angle_deg
+        );
+    }
+}
+
+/// A photo-like picture: lighting gradient, sensor noise, a textured dark heap on a visible grey plate that
+/// spans the picture, saved and read back as JPEG.
+#[test]
+fn photo_like_image_with_plate_reads_its_angle() {
+    for (deg, heap_dark) in [(31.47f64, true), (27.0, false)] {
+        let (w, h, plate_top) = (1000u32, 560u32, 470u32);
+        let inside = cone(w, plate_top - 1, deg, 420.0);
+        let mut rng = SeededRng::new(11);
+        let img = GrayImage::from_fn(w, h, |x, y| {
+            let noise = rng.range(-18.0, 18.0);
+            let v = if y >= plate_top {
+                if heap_dark { 70.0 } else { 215.0 }
+            } else if inside(x, y) {
+                let texture = if (x / 7 + y / 5) % 3 == 0 { 25.0 } else { 0.0 };
+                if heap_dark {
+                    45.0 + texture
+                } else {
+                    225.0 - texture
+                }
+            } else {
+                let gradient = 40.0 * x as f64 / w as f64;
+                if heap_dark {
+                    190.0 + gradient
+                } else {
+                    60.0 + gradient
+                }
+            };
+            Luma([(v + noise).clamp(0.0, 255.0) as u8])
+        });
+        let path =
+            std::env::temp_dir().join(format!("repose-photo-{}-{deg}.jpg", std::process::id()));
+        img.save(&path).unwrap();
+        let back = repose::imaging::photo::load_gray(&path).unwrap();
+        std::fs::remove_file(&path).ok();
+        let (m, _) = measure_gray(&back, PhotoOptions::default()).unwrap();
+        assert!(m.plate_found, "the plate must be found");
+        assert_eq!(m.heap_is_dark, heap_dark);
+        assert!(
+            (m.base_row as i64 - (plate_top as i64 - 1)).abs() <= 3,
+            "base row {}",
+            m.base_row
+        );
+        for f in &m.measurement.flanks {
+            assert!(
+                (f.angle_deg - deg).abs() < 0.5,
+                "cone {deg}°: flank {:?} read {:.3}°",
+                f.side,
+                f.angle_deg
+            );
+        }
+    }
+}
+
+#[test]
+fn unreadable_and_empty_images_are_refused() {
+    let path = std::env::temp_dir().join(format!("repose-not-an-image-{}.png", std::process::id()));
+    std::fs::write(&path, b"not a png at all").unwrap();
+    let err = repose::imaging::photo::load_gray(&path)
+        .unwrap_err()
+        .to_string();
+    std::fs::remove_file(&path).ok();
+    assert!(err.contains("cannot read the image"), "{err}");
+    let blank = GrayImage::from_pixel(200, 200, Luma([128]));
+    assert!(measure_gray(&blank, PhotoOptions::default()).is_err());
+}

@@ -1,0 +1,127 @@
+//! A tiny bottomless-cylinder lift end to end, the shipped presets, and the recording format.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use repose::experiment::lift::{LiftOptions, Phase, RunError, run_lift};
+use repose::experiment::preset::Preset;
+use repose::experiment::recording::Recording;
+use repose::experiment::run::run_and_measure;
+
+fn tiny(extra: &[&str]) -> repose::experiment::preset::LoadedPreset {
+    let mut sets: Vec<String> = ["particles.count=12", "cylinder.height_m=0.2"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    Preset::load(Path::new("presets/demo-fast.toml"), &sets).unwrap()
+}
+
+#[test]
+fn shipped_presets_parse() {
+    for p in ["presets/paper-anthracite.toml", "presets/demo-fast.toml"] {
+        let loaded = Preset::load(Path::new(p), &[]).unwrap_or_else(|e| panic!("{p}: {e}"));
+        assert_eq!(loaded.preset.particles.template, "coal-10-ball");
+    }
+    let paper = Preset::load(Path::new("presets/paper-anthracite.toml"), &[])
+        .unwrap()
+        .preset;
+    assert_eq!(paper.cylinder.lift_speed_m_s, 0.01);
+    assert_eq!(paper.interactions.coal_coal.rolling_friction, 0.048);
+}
+
+#[test]
+fn tiny_lift_runs_all_phases_and_records_them() {
+    let out = std::env::temp_dir().join(format!("repose-tiny-lift-{}", std::process::id()));
+    let preset = tiny(&[]);
+    let mut reports = 0;
+    let result = run_and_measure(&preset, Some(&out), 1, None, &mut |_| reports += 1).unwrap();
+    assert!(reports > 10, "progress must be reported along the way");
+    let phases: Vec<Phase> = result.phases.iter().map(|p| p.phase).collect();
+    assert_eq!(
+        phases,
+        vec![Phase::Fill, Phase::Settle, Phase::Lift, Phase::Post]
+    );
+    assert_eq!(
+        result.clumps + result.removed,
+        12,
+        "every clump made is on the plate or counted as removed"
+    );
+    assert_eq!(result.spheres, 10 * result.clumps);
+    assert_eq!(result.flanks.len(), 4);
+    assert!(result.angle_deg.is_finite() && result.angle_deg > 0.0 && result.angle_deg < 60.0);
+    for name in [
+        "recording.rpr",
+        "overlay-x.png",
+        "overlay-z.png",
+        "result.json",
+    ] {
+        assert!(out.join(name).is_file(), "{name} missing");
+    }
+    let rec = Recording::read(&out.join("recording.rpr")).unwrap();
+    assert!(rec.frames.len() > 20);
+    assert!(rec.frames.windows(2).all(|w| w[1].time_s > w[0].time_s));
+    let last = rec.frames.last().unwrap();
+    assert_eq!(last.phase, 3);
+    assert!(!last.cylinder_present, "the cylinder is gone at the end");
+    assert_eq!(last.spheres(&rec.header).len(), result.spheres);
+    // The recording is complete: the final frame's sphere positions match the measured heap's heights.
+    let top = last
+        .spheres(&rec.header)
+        .iter()
+        .map(|(p, r)| p.z + r)
+        .fold(0.0f32, f32::max);
+    assert!(
+        (f64::from(top) - result.heap_height_m[0]).abs() < 0.002,
+        "top {top} vs height {}",
+        result.heap_height_m[0]
+    );
+
+    // A truncated recording is refused, not half-read.
+    let bytes = std::fs::read(out.join("recording.rpr")).unwrap();
+    for cut in [10, bytes.len() / 2, bytes.len() - 3] {
+        let err = Recording::parse(&bytes[..cut], "cut.rpr")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("cut.rpr") && err.contains("not a valid recording"),
+            "{err}"
+        );
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn the_same_seed_gives_the_same_heap_and_another_seed_another() {
+    let run = |seed: &str| {
+        let preset = tiny(&[&format!("numerics.seed={seed}")]);
+        run_and_measure(&preset, None, 1, None, &mut |_| {}).unwrap()
+    };
+    let (a, b, c) = (run("5"), run("5"), run("6"));
+    assert_eq!(a.angle_deg.to_bits(), b.angle_deg.to_bits());
+    assert_eq!(a.steps, b.steps);
+    assert_ne!(a.angle_deg.to_bits(), c.angle_deg.to_bits());
+}
+
+#[test]
+fn a_cancelled_run_leaves_no_recording() {
+    let out = std::env::temp_dir().join(format!("repose-cancel-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let cancel = AtomicBool::new(true);
+    let preset = tiny(&[]);
+    let err = run_lift(
+        &preset,
+        LiftOptions {
+            recording: Some(out.join("recording.rpr")),
+            cancel: Some(&cancel),
+        },
+        &mut |_| {},
+    );
+    assert!(matches!(err, Err(RunError::Cancelled)));
+    assert_eq!(
+        std::fs::read_dir(&out).unwrap().count(),
+        0,
+        "no file, complete or partial, is left"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
