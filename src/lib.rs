@@ -4,6 +4,7 @@
 #![deny(missing_docs)]
 
 pub mod dem;
+pub mod doe;
 pub mod experiment;
 pub mod fsutil;
 pub mod imaging;

@@ -1,6 +1,8 @@
 //! The headless command line: one module per subcommand, each a thin shell over the library.
 
+mod analyze;
 mod bench;
+mod friction;
 mod impact;
 mod measure;
 mod run;
@@ -38,6 +40,10 @@ pub enum Command {
     Run(run::RunArgs),
     /// The angle of repose of a heap in a photo or silhouette image.
     Measure(measure::MeasureArgs),
+    /// Range analysis, regression and inverse solve of a finished design.
+    Analyze(analyze::AnalyzeArgs),
+    /// Static friction from inclined-plate slide angles, mu = tan(mean angle).
+    Friction(friction::FrictionArgs),
 }
 
 /// Runs `f` on a rayon pool of `threads` workers (all cores when `None`).
@@ -72,5 +78,7 @@ pub fn run(command: Command) -> anyhow::Result<i32> {
         Command::Bench(args) => bench::run(args),
         Command::Run(args) => run::run(args),
         Command::Measure(args) => measure::run(args),
+        Command::Analyze(args) => analyze::run(args),
+        Command::Friction(args) => friction::run(args),
     }
 }

@@ -1,0 +1,131 @@
+//! `repose analyze`: range analysis, regression and the inverse solve of a finished design.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::{BadInput, print_json};
+use repose::doe::analysis::{Analysis, Dataset, analyze};
+use repose::doe::regression::TermSet;
+use repose::doe::solve::solve;
+
+/// Flags of `repose analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// The runs (CSV with a header; one column per factor and a response column).
+    #[arg(long)]
+    runs: PathBuf,
+    /// The target (measured) angle, degrees.
+    #[arg(long)]
+    target: f64,
+    /// The response column.
+    #[arg(long, default_value = "angle_deg")]
+    response: String,
+    /// Factor columns, comma separated (default: every numeric column but the response, run, replicate, seed).
+    #[arg(long, value_delimiter = ',')]
+    factors: Option<Vec<String>>,
+    /// Model terms: linear, interaction, quadratic or full.
+    #[arg(long, default_value = "linear")]
+    terms: String,
+    /// Solve this factor for the target angle …
+    #[arg(long)]
+    solve: Option<String>,
+    /// … with these factors fixed, NAME=VALUE (repeatable).
+    #[arg(long = "fix", value_name = "NAME=VALUE")]
+    fix: Vec<String>,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Parses NAME=VALUE pairs.
+pub fn parse_fixes(fix: &[String]) -> Result<BTreeMap<String, f64>, BadInput> {
+    fix.iter()
+        .map(|f| {
+            let (k, v) = f
+                .split_once('=')
+                .ok_or_else(|| BadInput(format!("--fix {f}: expected NAME=VALUE")))?;
+            let v: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| BadInput(format!("--fix {f}: {v} is not a number")))?;
+            Ok((k.trim().to_string(), v))
+        })
+        .collect()
+}
+
+/// Analyses `data` and solves when asked.
+pub fn analysis(
+    data: &Dataset,
+    target: f64,
+    terms: &str,
+    solve_for: Option<&str>,
+    fix: &[String],
+) -> anyhow::Result<Analysis> {
+    let set = TermSet::parse(terms).ok_or_else(|| {
+        BadInput(format!(
+            "--terms {terms}: allowed linear, interaction, quadratic, full"
+        ))
+    })?;
+    let mut a = analyze(data, target, set).map_err(|e| BadInput(e.to_string()))?;
+    if let Some(name) = solve_for {
+        let fixed = parse_fixes(fix)?;
+        let (solution, interval) = solve(&a.regression, data, name, &fixed, target)
+            .map_err(|e| BadInput(e.to_string()))?;
+        a.solution = Some(solution);
+        a.solution_interval = Some(interval);
+    }
+    Ok(a)
+}
+
+/// Prints an analysis for people.
+pub fn print_analysis(a: &Analysis) {
+    println!(
+        "range analysis on |angle - {}| / {} (%):",
+        a.target_deg, a.target_deg
+    );
+    for (name, r) in &a.range_analysis {
+        let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:8.2}")).collect::<String>();
+        println!("  {name}: levels {:?}", r.levels);
+        println!("     K {}", fmt(&r.K));
+        println!("     k {}", fmt(&r.k));
+        println!(
+            "     R {:8.2}   optimal level {} ({})",
+            r.R, r.optimal_level, r.optimal_value
+        );
+    }
+    let g = &a.regression;
+    println!(
+        "regression (R² {:.4}, adjusted {:.4}, F {:.3}, p {:.3e}, {} residual df):",
+        g.r2, g.adj_r2, g.f, g.f_p, g.df_resid
+    );
+    for t in &g.terms {
+        println!(
+            "  {:<12} {:>12.4} ± {:<10.4} t {:>8.3}  p {:.3e}",
+            t.name, t.coef, t.std_err, t.t, t.p
+        );
+    }
+    if let (Some(s), Some(i)) = (&a.solution, &a.solution_interval) {
+        println!(
+            "solution {s:?}; {}: {:.0} % interval [{:.4}, {:.4}]",
+            i.factor,
+            100.0 * i.confidence,
+            i.low,
+            i.high
+        );
+    }
+}
+
+/// Runs the subcommand.
+pub fn run(a: AnalyzeArgs) -> anyhow::Result<i32> {
+    let data = Dataset::from_csv(&a.runs, &a.response, a.factors.as_deref())
+        .map_err(|e| BadInput(e.to_string()))?;
+    let result = analysis(&data, a.target, &a.terms, a.solve.as_deref(), &a.fix)?;
+    if a.json {
+        print_json(&result)?;
+    } else {
+        print_analysis(&result);
+    }
+    Ok(0)
+}

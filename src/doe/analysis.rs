@@ -1,0 +1,221 @@
+//! Range analysis (the paper's Table 3) and the dataset it works on.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::DoeError;
+use super::regression::{Regression, TermSet};
+
+/// Factor columns and the response of a finished design.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dataset {
+    /// Factor names.
+    pub factors: Vec<String>,
+    /// `columns[f][run]`.
+    pub columns: Vec<Vec<f64>>,
+    /// Response per run.
+    pub response: Vec<f64>,
+}
+
+/// Columns that are never factors when factors are not named.
+const NOT_FACTORS: &[&str] = &["run", "index", "replicate", "seed"];
+
+impl Dataset {
+    /// Reads a CSV with a header; factors are `factors` or every numeric column that is not the response,
+    /// not run/index/replicate/seed, and not a per-flank angle (`angle_*`, `flank_*`).
+    pub fn from_csv(
+        path: &Path,
+        response: &str,
+        factors: Option<&[String]>,
+    ) -> Result<Self, DoeError> {
+        let file = path.display().to_string();
+        let bad = |m: String| DoeError::BadInput(format!("{file}: {m}"));
+        let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+        let headers: Vec<String> = reader
+            .headers()
+            .map_err(|e| bad(e.to_string()))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let mut cells: Vec<Vec<String>> = Vec::new();
+        for (k, rec) in reader.records().enumerate() {
+            let rec = rec.map_err(|e| bad(format!("row {}: {e}", k + 2)))?;
+            cells.push(rec.iter().map(str::to_string).collect());
+        }
+        let col = |name: &str| headers.iter().position(|h| h == name);
+        let r = col(response).ok_or_else(|| {
+            bad(format!(
+                "no response column '{response}' (columns: {})",
+                headers.join(", ")
+            ))
+        })?;
+        let numeric = |c: usize| -> Result<Vec<f64>, DoeError> {
+            cells
+                .iter()
+                .enumerate()
+                .map(|(k, row)| {
+                    row.get(c)
+                        .and_then(|v| v.trim().parse::<f64>().ok())
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| {
+                            bad(format!(
+                                "row {}, column '{}': not a number",
+                                k + 2,
+                                headers[c]
+                            ))
+                        })
+                })
+                .collect()
+        };
+        let names: Vec<String> = match factors {
+            Some(f) => f.to_vec(),
+            None => headers
+                .iter()
+                .enumerate()
+                .filter(|(c, h)| {
+                    *c != r
+                        && !NOT_FACTORS.contains(&h.as_str())
+                        && !h.starts_with("angle_")
+                        && !h.starts_with("flank_")
+                        && cells.iter().all(|row| {
+                            row.get(*c)
+                                .and_then(|v| v.trim().parse::<f64>().ok())
+                                .is_some()
+                        })
+                })
+                .map(|(_, h)| h.clone())
+                .collect(),
+        };
+        if names.is_empty() {
+            return Err(bad("no factor columns".into()));
+        }
+        let columns = names
+            .iter()
+            .map(|n| {
+                col(n)
+                    .ok_or_else(|| bad(format!("no factor column '{n}'")))
+                    .and_then(numeric)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let response = numeric(r)?;
+        if response.len() < 2 {
+            return Err(bad("at least two runs are needed".into()));
+        }
+        Ok(Self {
+            factors: names,
+            columns,
+            response,
+        })
+    }
+}
+
+/// Range analysis of one factor.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[allow(non_snake_case)]
+pub struct RangeFactor {
+    /// Distinct levels, ascending.
+    pub levels: Vec<f64>,
+    /// Sum of the percent errors at each level.
+    pub K: Vec<f64>,
+    /// Mean percent error at each level.
+    pub k: Vec<f64>,
+    /// max k − min k.
+    pub R: f64,
+    /// 1-based index of the level with the smallest mean error.
+    pub optimal_level: usize,
+    /// That level's value.
+    pub optimal_value: f64,
+}
+
+/// Percent error of each run against the target: |θ − θ*| / θ* · 100.
+pub fn percent_errors(response: &[f64], target: f64) -> Vec<f64> {
+    response
+        .iter()
+        .map(|v| (v - target).abs() / target * 100.0)
+        .collect()
+}
+
+/// Range analysis of every factor on the percent error against `target`.
+pub fn range_analysis(data: &Dataset, target: f64) -> BTreeMap<String, RangeFactor> {
+    let errors = percent_errors(&data.response, target);
+    data.factors
+        .iter()
+        .zip(&data.columns)
+        .map(|(name, col)| {
+            let mut levels: Vec<f64> = col.clone();
+            levels.sort_by(f64::total_cmp);
+            levels.dedup();
+            let sums: Vec<(f64, usize)> = levels
+                .iter()
+                .map(|l| {
+                    col.iter()
+                        .zip(&errors)
+                        .filter(|(v, _)| *v == l)
+                        .fold((0.0, 0), |a, (_, e)| (a.0 + e, a.1 + 1))
+                })
+                .collect();
+            let big_k: Vec<f64> = sums.iter().map(|s| s.0).collect();
+            let small_k: Vec<f64> = sums.iter().map(|s| s.0 / s.1 as f64).collect();
+            let (lo, hi) = small_k
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+                    (a.0.min(*v), a.1.max(*v))
+                });
+            let best = small_k
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1.total_cmp(b.1))
+                .map_or(0, |(i, _)| i);
+            (
+                name.clone(),
+                RangeFactor {
+                    optimal_value: levels[best],
+                    levels,
+                    K: big_k,
+                    k: small_k,
+                    R: hi - lo,
+                    optimal_level: best + 1,
+                },
+            )
+        })
+        .collect()
+}
+
+/// The whole `analyze` document.
+#[derive(Clone, Debug, Serialize)]
+pub struct Analysis {
+    /// Target angle, degrees.
+    pub target_deg: f64,
+    /// Percent error of each run.
+    pub errors_percent: Vec<f64>,
+    /// Range analysis per factor.
+    pub range_analysis: BTreeMap<String, RangeFactor>,
+    /// The regression.
+    pub regression: Regression,
+    /// The inverse solve, when asked.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solution: Option<BTreeMap<String, f64>>,
+    /// Its interval, when asked.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solution_interval: Option<super::solve::Interval>,
+}
+
+/// Range analysis and regression of `data` against `target`.
+pub fn analyze(data: &Dataset, target: f64, terms: TermSet) -> Result<Analysis, DoeError> {
+    if !(target.is_finite() && target > 0.0 && target < 90.0) {
+        return Err(DoeError::BadInput(format!(
+            "--target = {target} is out of range (allowed: 0 < target < 90 degrees)"
+        )));
+    }
+    let regression = Regression::fit(&data.factors, &data.columns, &data.response, terms)?;
+    Ok(Analysis {
+        target_deg: target,
+        errors_percent: percent_errors(&data.response, target),
+        range_analysis: range_analysis(data, target),
+        regression,
+        solution: None,
+        solution_interval: None,
+    })
+}

@@ -1,0 +1,18 @@
+//! Design of experiments and its analysis: orthogonal arrays and full factorials, range analysis,
+//! least-squares regression with significance tests, the inverse solve, and the friction statistics.
+#![doc = include_str!("README.md")]
+
+pub mod analysis;
+pub mod arrays;
+pub mod design;
+pub mod friction;
+pub mod regression;
+pub mod solve;
+
+/// Errors of the analysis.
+#[derive(Debug, thiserror::Error)]
+pub enum DoeError {
+    /// Input that cannot be analysed (names the file or field and what is allowed).
+    #[error("{0}")]
+    BadInput(String),
+}
