@@ -10,7 +10,15 @@ fn main() {
         Some(command) => match cli::run(command) {
             Ok(code) => code,
             Err(e) => {
-                eprintln!("error: {e:#}");
+                // Print the chain, skipping causes the message above already contains.
+                let mut message = e.to_string();
+                for cause in e.chain().skip(1) {
+                    let c = cause.to_string();
+                    if !message.contains(&c) {
+                        message = format!("{message}: {c}");
+                    }
+                }
+                eprintln!("error: {message}");
                 if e.downcast_ref::<cli::BadInput>().is_some() {
                     cli::EXIT_BAD_INPUT
                 } else {

@@ -2,10 +2,13 @@
 
 mod analyze;
 mod bench;
+mod doe;
 mod friction;
 mod impact;
 mod measure;
 mod run;
+mod tilt;
+mod validate;
 mod verify;
 
 use clap::{Parser, Subcommand};
@@ -44,6 +47,12 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Static friction from inclined-plate slide angles, mu = tan(mean angle).
     Friction(friction::FrictionArgs),
+    /// The inclined-plate test simulated in DEM.
+    Tilt(tilt::TiltArgs),
+    /// Runs every run of a design (and replicates), then analyses it.
+    Doe(doe::DoeArgs),
+    /// Replicate runs at given parameters against measured angles.
+    Validate(validate::ValidateArgs),
 }
 
 /// Runs `f` on a rayon pool of `threads` workers (all cores when `None`).
@@ -80,5 +89,8 @@ pub fn run(command: Command) -> anyhow::Result<i32> {
         Command::Measure(args) => measure::run(args),
         Command::Analyze(args) => analyze::run(args),
         Command::Friction(args) => friction::run(args),
+        Command::Tilt(args) => tilt::run(args),
+        Command::Doe(args) => doe::run(args),
+        Command::Validate(args) => validate::run(args),
     }
 }

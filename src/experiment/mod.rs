@@ -1,10 +1,12 @@
 //! Experiments built on the engine: the cylinder lift, impacts, the verification suite, the benchmark bed.
 
 pub mod bench;
+pub mod campaign;
 pub mod heap;
 pub mod impact;
 pub mod lift;
 pub mod preset;
 pub mod recording;
 pub mod run;
+pub mod tilt;
 pub mod verify;

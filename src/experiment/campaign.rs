@@ -1,0 +1,480 @@
+//! Campaigns: every design point × replicate as a lift, in parallel, with a crash-safe results file.
+//!
+//! Each finished run is added to `runs.csv` by rewriting the file under a temporary name and renaming it,
+//! so the file always holds exactly the finished runs. `--resume` reads it and runs only what is missing;
+//! a campaign killed at any moment loses at most the runs that were in flight. `--shard K/N` runs only the
+//! runs whose number is K modulo N (1-based) into `runs.shard-K-of-N.csv`; `merge_shards` combines them.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use serde::Serialize;
+
+use super::preset::{LoadedPreset, Preset, PresetError};
+use super::run::{RunFailure, run_and_measure};
+use crate::doe::DoeError;
+use crate::doe::design::{DesignFile, DesignPoint};
+use crate::fsutil::atomic_write;
+
+/// Errors of a campaign.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    /// The design or a run's preset is refused.
+    #[error("{0}")]
+    BadInput(String),
+    /// A run failed.
+    #[error("run {index} replicate {replicate}: {source}")]
+    Run {
+        /// Design point.
+        index: usize,
+        /// Replicate.
+        replicate: usize,
+        /// Why.
+        source: RunFailure,
+    },
+    /// Reading or writing the results.
+    #[error("{0}")]
+    Io(String),
+}
+
+impl From<PresetError> for CampaignError {
+    fn from(e: PresetError) -> Self {
+        Self::BadInput(e.to_string())
+    }
+}
+
+impl From<DoeError> for CampaignError {
+    fn from(e: DoeError) -> Self {
+        Self::BadInput(e.to_string())
+    }
+}
+
+/// One finished run (a row of runs.csv).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunRow {
+    /// Design point (1-based).
+    pub index: usize,
+    /// Replicate (1-based).
+    pub replicate: usize,
+    /// Factor values by name.
+    pub factors: BTreeMap<String, f64>,
+    /// Mean angle, degrees.
+    pub angle_deg: f64,
+    /// The four flank angles (x left, x right, z left, z right), degrees.
+    pub flanks_deg: Vec<f64>,
+    /// Seed of the run.
+    pub seed: u64,
+}
+
+/// A loaded design with its base preset.
+pub struct Campaign {
+    /// The design.
+    pub design: DesignFile,
+    /// The design file, for messages.
+    pub file: String,
+    /// Folder of the design file.
+    pub dir: PathBuf,
+    /// The base preset text.
+    base_text: String,
+    /// The base preset's path.
+    base_path: PathBuf,
+}
+
+/// The seed of a run: the base seed mixed with the point and replicate (SplitMix64), so replicates differ
+/// and a rerun of the same design agrees.
+pub fn run_seed(base: u64, index: usize, replicate: usize) -> u64 {
+    let mut z = base ^ ((index as u64) << 32) ^ replicate as u64;
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    (z ^ (z >> 31)) >> 1
+}
+
+/// Which runs a shard takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// 1-based shard number.
+    pub k: usize,
+    /// Number of shards.
+    pub n: usize,
+}
+
+impl Shard {
+    /// Parses "K/N" with 1 <= K <= N.
+    pub fn parse(s: &str) -> Result<Self, CampaignError> {
+        let bad = || CampaignError::BadInput(format!("--shard {s}: expected K/N with 1 <= K <= N"));
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (k, n): (usize, usize) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if k == 0 || n == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Self { k, n })
+    }
+
+    /// The results file of this shard.
+    pub fn file_name(&self) -> String {
+        format!("runs.shard-{}-of-{}.csv", self.k, self.n)
+    }
+}
+
+impl Campaign {
+    /// Loads a design file and its base preset.
+    pub fn load(path: &Path) -> Result<Self, CampaignError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CampaignError::BadInput(format!("{file}: cannot read: {e}")))?;
+        let design = DesignFile::parse(&text, &file)?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let base_path = dir.join(&design.base_preset);
+        let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
+            CampaignError::BadInput(format!(
+                "{file}: base_preset {}: cannot read: {e}",
+                base_path.display()
+            ))
+        })?;
+        let c = Self {
+            design,
+            file,
+            dir,
+            base_text,
+            base_path,
+        };
+        // Refuse bad keys or levels before anything runs or is written.
+        for p in c.design.points()? {
+            c.preset_for(&p, 1)?;
+        }
+        Ok(c)
+    }
+
+    /// The preset of one run: base + `[set]` + factor values + seed.
+    pub fn preset_for(
+        &self,
+        point: &DesignPoint,
+        replicate: usize,
+    ) -> Result<LoadedPreset, CampaignError> {
+        let mut sets = self.design.set_overrides();
+        for (f, v) in self.design.factors.iter().zip(&point.values) {
+            sets.push(format!("{}={v}", f.key));
+        }
+        let base = Preset::parse(
+            &self.base_text,
+            &self.base_path.display().to_string(),
+            &sets,
+        )
+        .map_err(|e| {
+            CampaignError::BadInput(format!("{} (design {}, run {})", e, self.file, point.index))
+        })?;
+        let mut preset = base;
+        preset.numerics.seed = run_seed(preset.numerics.seed, point.index, replicate);
+        Ok(LoadedPreset {
+            preset,
+            file: self.base_path.display().to_string(),
+            dir: self
+                .base_path
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_default(),
+        })
+    }
+
+    /// All (point, replicate) pairs in order, filtered by the shard.
+    pub fn runs(&self, shard: Option<Shard>) -> Result<Vec<(DesignPoint, usize)>, CampaignError> {
+        let mut out = Vec::new();
+        let mut number = 0;
+        for p in self.design.points()? {
+            for rep in 1..=self.design.replicates {
+                number += 1;
+                if shard.is_none_or(|s| (number - 1) % s.n == s.k - 1) {
+                    out.push((p.clone(), rep));
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// CSV header of the results file.
+    pub fn header(&self) -> Vec<String> {
+        let mut h = vec!["run".to_string(), "replicate".to_string()];
+        h.extend(self.design.factors.iter().map(|f| f.name.clone()));
+        h.extend(
+            [
+                "angle_deg",
+                "angle_x_left",
+                "angle_x_right",
+                "angle_z_left",
+                "angle_z_right",
+                "seed",
+            ]
+            .map(String::from),
+        );
+        h
+    }
+}
+
+/// Reads finished rows of a results file (missing file: none). Rows must match the header.
+pub fn read_rows(path: &Path, campaign: &Campaign) -> Result<Vec<RunRow>, CampaignError> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let bad = |m: String| CampaignError::Io(format!("{}: {m}", path.display()));
+    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| bad(e.to_string()))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    if header != campaign.header() {
+        return Err(bad(format!(
+            "its columns {header:?} do not match this design's {:?}",
+            campaign.header()
+        )));
+    }
+    let nf = campaign.design.factors.len();
+    let mut rows = Vec::new();
+    for rec in reader.records() {
+        let rec = rec.map_err(|e| bad(e.to_string()))?;
+        let num = |i: usize| {
+            rec.get(i)
+                .and_then(|v| v.parse::<f64>().ok())
+                .ok_or_else(|| bad(format!("row {:?}: column {i} is not a number", rec)))
+        };
+        let factors = campaign
+            .design
+            .factors
+            .iter()
+            .enumerate()
+            .map(|(i, f)| Ok((f.name.clone(), num(2 + i)?)))
+            .collect::<Result<_, CampaignError>>()?;
+        rows.push(RunRow {
+            index: num(0)? as usize,
+            replicate: num(1)? as usize,
+            factors,
+            angle_deg: num(2 + nf)?,
+            flanks_deg: (0..4).map(|k| num(3 + nf + k)).collect::<Result<_, _>>()?,
+            seed: rec
+                .get(7 + nf)
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| bad("bad seed".into()))?,
+        });
+    }
+    Ok(rows)
+}
+
+/// Writes the rows (sorted by run and replicate) atomically.
+pub fn write_rows(path: &Path, campaign: &Campaign, rows: &[RunRow]) -> Result<(), CampaignError> {
+    let mut sorted = rows.to_vec();
+    sorted.sort_by_key(|r| (r.index, r.replicate));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let io = |e: csv::Error| CampaignError::Io(e.to_string());
+    w.write_record(campaign.header()).map_err(io)?;
+    for r in &sorted {
+        let mut rec = vec![r.index.to_string(), r.replicate.to_string()];
+        rec.extend(campaign.design.factors.iter().map(|f| {
+            r.factors
+                .get(&f.name)
+                .map(|v| v.to_string())
+                .unwrap_or_default()
+        }));
+        rec.push(r.angle_deg.to_string());
+        rec.extend(r.flanks_deg.iter().map(|v| v.to_string()));
+        rec.push(r.seed.to_string());
+        w.write_record(&rec).map_err(io)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| CampaignError::Io(e.to_string()))?;
+    atomic_write(path, &bytes).map_err(|e| CampaignError::Io(format!("{}: {e}", path.display())))
+}
+
+/// Progress of a campaign.
+#[derive(Clone, Debug)]
+pub enum CampaignEvent {
+    /// A run started.
+    Started {
+        /// Point.
+        index: usize,
+        /// Replicate.
+        replicate: usize,
+    },
+    /// A run finished.
+    Finished(RunRow),
+}
+
+/// Runs every missing run of `campaign` into `out/<results file>` with `jobs` lifts at a time, each on a pool of
+/// `threads_per_job`. Returns all rows of the file (old and new).
+pub fn run_campaign(
+    campaign: &Campaign,
+    out: &Path,
+    jobs: usize,
+    threads_per_job: usize,
+    resume: bool,
+    shard: Option<Shard>,
+    events: &(dyn Fn(CampaignEvent) + Sync),
+) -> Result<Vec<RunRow>, CampaignError> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| CampaignError::Io(format!("{}: {e}", out.display())))?;
+    let path = out.join(shard.map_or_else(|| "runs.csv".to_string(), |s| s.file_name()));
+    remove_stale_temps(&path);
+    let existing = read_rows(&path, campaign)?;
+    if !existing.is_empty() && !resume {
+        return Err(CampaignError::BadInput(format!(
+            "{} already holds {} finished runs: pass --resume to continue it, or choose another --out",
+            path.display(),
+            existing.len()
+        )));
+    }
+    let todo: Vec<(DesignPoint, usize)> = campaign
+        .runs(shard)?
+        .into_iter()
+        .filter(|(p, rep)| {
+            !existing
+                .iter()
+                .any(|r| r.index == p.index && r.replicate == *rep)
+        })
+        .collect();
+    let rows = Mutex::new(existing);
+    let queue = Mutex::new(todo.into_iter());
+    let failure: Mutex<Option<CampaignError>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.max(1) {
+            scope.spawn(|| {
+                let pool = match rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads_per_job.max(1))
+                    .build()
+                {
+                    Ok(p) => p,
+                    Err(e) => {
+                        *failure.lock().unwrap_or_else(|p| p.into_inner()) =
+                            Some(CampaignError::Io(e.to_string()));
+                        return;
+                    }
+                };
+                loop {
+                    if failure.lock().unwrap_or_else(|p| p.into_inner()).is_some() {
+                        return;
+                    }
+                    let next = queue.lock().unwrap_or_else(|p| p.into_inner()).next();
+                    let Some((point, replicate)) = next else {
+                        return;
+                    };
+                    events(CampaignEvent::Started {
+                        index: point.index,
+                        replicate,
+                    });
+                    let outcome = campaign.preset_for(&point, replicate).and_then(|preset| {
+                        let result = pool
+                            .install(|| {
+                                run_and_measure(&preset, None, threads_per_job, None, &mut |_| {})
+                            })
+                            .map_err(|source| CampaignError::Run {
+                                index: point.index,
+                                replicate,
+                                source,
+                            })?;
+                        Ok(RunRow {
+                            index: point.index,
+                            replicate,
+                            factors: campaign
+                                .design
+                                .factors
+                                .iter()
+                                .zip(&point.values)
+                                .map(|(f, v)| (f.name.clone(), *v))
+                                .collect(),
+                            angle_deg: result.angle_deg,
+                            flanks_deg: result.flanks.iter().map(|f| f.angle_deg).collect(),
+                            seed: preset.preset.numerics.seed,
+                        })
+                    });
+                    match outcome {
+                        Ok(row) => {
+                            let mut all = rows.lock().unwrap_or_else(|p| p.into_inner());
+                            all.push(row.clone());
+                            if let Err(e) = write_rows(&path, campaign, &all) {
+                                *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                                return;
+                            }
+                            drop(all);
+                            events(CampaignEvent::Finished(row));
+                        }
+                        Err(e) => {
+                            *failure.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    let mut all = rows.into_inner().unwrap_or_else(|p| p.into_inner());
+    all.sort_by_key(|r| (r.index, r.replicate));
+    Ok(all)
+}
+
+/// Removes temporary files a killed campaign left beside `path` (the rename never happened, so the results
+/// file itself is intact).
+fn remove_stale_temps(path: &Path) {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name().and_then(|n| n.to_str())) else {
+        return;
+    };
+    let prefix = format!(".{name}.tmp-");
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            if e.file_name()
+                .to_str()
+                .is_some_and(|n| n.starts_with(&prefix))
+            {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// Combines every `runs.shard-*-of-N.csv` in `out` into `runs.csv` (duplicates refused).
+pub fn merge_shards(campaign: &Campaign, out: &Path) -> Result<Vec<RunRow>, CampaignError> {
+    let mut all: Vec<RunRow> = Vec::new();
+    let entries =
+        std::fs::read_dir(out).map_err(|e| CampaignError::Io(format!("{}: {e}", out.display())))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("runs.shard-") && n.ends_with(".csv"))
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(CampaignError::BadInput(format!(
+            "{}: no runs.shard-K-of-N.csv files to merge",
+            out.display()
+        )));
+    }
+    for f in &files {
+        for r in read_rows(f, campaign)? {
+            if all
+                .iter()
+                .any(|a| a.index == r.index && a.replicate == r.replicate)
+            {
+                return Err(CampaignError::BadInput(format!(
+                    "{}: run {} replicate {} appears in two shards",
+                    f.display(),
+                    r.index,
+                    r.replicate
+                )));
+            }
+            all.push(r);
+        }
+    }
+    write_rows(&out.join("runs.csv"), campaign, &all)?;
+    all.sort_by_key(|r| (r.index, r.replicate));
+    Ok(all)
+}

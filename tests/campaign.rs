@@ -1,0 +1,168 @@
+//! Campaigns: all runs, resume, shards and merge, and a campaign killed for real and resumed.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use repose::experiment::campaign::{Campaign, Shard, merge_shards, read_rows, run_campaign};
+
+fn design(dir: &Path, replicates: usize) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let base = std::fs::canonicalize("presets/demo-fast.toml").unwrap();
+    let text = format!(
+        r#"base_preset = "{}"
+target_angle_deg = 20.0
+replicates = {replicates}
+array = "L4"
+[[factors]]
+name = "A"
+key = "interactions.coal_coal.rolling_friction"
+levels = [0.01, 0.05]
+[[factors]]
+name = "B"
+key = "interactions.coal_steel.rolling_friction"
+levels = [0.01, 0.05]
+[set]
+"particles.count" = 12
+"cylinder.height_m" = 0.2
+"imaging.band_low_m" = 0.004
+"#,
+        base.display()
+    );
+    let path = dir.join("tiny.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("repose-campaign-{name}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+#[test]
+fn full_resume_and_shards_agree() {
+    let dir = temp("full");
+    let c = Campaign::load(&design(&dir, 2)).unwrap();
+    let all = run_campaign(&c, &dir.join("a"), 2, 1, false, None, &|_| {}).unwrap();
+    assert_eq!(all.len(), 8);
+    // Replicates differ (different seeds), and every angle is a real measurement.
+    assert_ne!(all[0].seed, all[1].seed);
+    assert!(
+        all.iter()
+            .all(|r| r.angle_deg.is_finite() && r.flanks_deg.len() == 4)
+    );
+    // Resuming a finished campaign runs nothing and changes nothing.
+    let again = run_campaign(&c, &dir.join("a"), 1, 1, true, None, &|_| {
+        panic!("nothing should run")
+    })
+    .unwrap();
+    assert_eq!(again, all);
+    // Refused without --resume.
+    assert!(run_campaign(&c, &dir.join("a"), 1, 1, false, None, &|_| {}).is_err());
+    // Two shards merged give the same table as one campaign (same seeds, deterministic runs).
+    for k in 1..=2 {
+        run_campaign(
+            &c,
+            &dir.join("b"),
+            1,
+            1,
+            false,
+            Some(Shard { k, n: 2 }),
+            &|_| {},
+        )
+        .unwrap();
+    }
+    let merged = merge_shards(&c, &dir.join("b")).unwrap();
+    assert_eq!(merged, all);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn killed_campaign_resumes_without_losing_or_repeating_runs() {
+    let dir = temp("kill");
+    let path = design(&dir, 3);
+    let c = Campaign::load(&path).unwrap();
+    let out = dir.join("out");
+    let csv = out.join("runs.csv");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args([
+            "doe",
+            "--design",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--json",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    let before = loop {
+        let rows = read_rows(&csv, &c).unwrap_or_default();
+        if rows.len() >= 2 {
+            break rows;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no runs finished"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    child.kill().unwrap(); // SIGKILL: no chance to clean up
+    child.wait().unwrap();
+    let at_kill = read_rows(&csv, &c).unwrap();
+    assert!(
+        at_kill.len() >= before.len() && at_kill.len() < 12,
+        "killed mid-campaign ({} rows)",
+        at_kill.len()
+    );
+    let status = Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args([
+            "doe",
+            "--design",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--resume",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let finished = read_rows(&csv, &c).unwrap();
+    assert_eq!(finished.len(), 12, "every run exactly once");
+    let mut keys: Vec<_> = finished.iter().map(|r| (r.index, r.replicate)).collect();
+    keys.dedup();
+    assert_eq!(keys.len(), 12);
+    for r in &at_kill {
+        assert!(
+            finished.contains(r),
+            "a run finished before the kill was changed or lost: {r:?}"
+        );
+    }
+    // And the resumed campaign equals an uninterrupted one.
+    let straight = run_campaign(&c, &dir.join("straight"), 1, 1, false, None, &|_| {}).unwrap();
+    assert_eq!(straight, finished);
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert!(
+        leftovers
+            .iter()
+            .all(|n| !n.to_string_lossy().contains(".tmp-")),
+        "{leftovers:?}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
