@@ -120,3 +120,30 @@ pub fn flank_records(views: &[ViewMeasurement]) -> Vec<FlankRecord> {
         })
         .collect()
 }
+
+/// Measures both views of a recorded frame with an explicit band rule and pixel size.
+pub fn measure_recorded_frame(
+    frame: &super::recording::Frame,
+    header: &super::recording::Header,
+    pixel_m: f64,
+    band_of: &dyn Fn(f64) -> Band,
+) -> Result<Vec<ViewMeasurement>, ImagingError> {
+    let spheres: Vec<(DVec3, f64)> = frame
+        .spheres(header)
+        .iter()
+        .map(|(p, r)| (p.as_dvec3(), f64::from(*r)))
+        .collect();
+    let half = 0.5 * header.plate_size_m;
+    [View::X, View::Z]
+        .into_iter()
+        .map(|view| {
+            let silhouette = Silhouette::of_spheres(&spheres, view, pixel_m, half);
+            let measurement = measure_binary(&silhouette.image, self::frame(&silhouette), band_of)?;
+            Ok(ViewMeasurement {
+                view,
+                silhouette,
+                measurement,
+            })
+        })
+        .collect()
+}
