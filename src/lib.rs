@@ -7,5 +7,7 @@ pub mod dem;
 pub mod doe;
 pub mod experiment;
 pub mod fsutil;
+#[cfg(feature = "gui")]
+pub mod gui;
 pub mod imaging;
 pub mod rng;

@@ -26,13 +26,7 @@ fn main() {
                 }
             }
         },
-        None => {
-            eprintln!(
-                "The desktop app is not part of this build yet. Headless subcommands: \
-                 `repose verify`, `repose impact`, `repose bench` (see `repose --help`)."
-            );
-            1
-        }
+        None => cli::gui::run(cli::gui::GuiArgs::default()).unwrap_or(1),
     };
     std::process::exit(code);
 }

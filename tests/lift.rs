@@ -114,6 +114,7 @@ fn a_cancelled_run_leaves_no_recording() {
         LiftOptions {
             recording: Some(out.join("recording.rpr")),
             cancel: Some(&cancel),
+            frames: None,
         },
         &mut |_| {},
     );

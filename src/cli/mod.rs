@@ -4,6 +4,7 @@ mod analyze;
 mod bench;
 mod doe;
 mod friction;
+pub mod gui;
 mod impact;
 mod measure;
 mod run;
@@ -53,6 +54,8 @@ pub enum Command {
     Doe(doe::DoeArgs),
     /// Replicate runs at given parameters against measured angles.
     Validate(validate::ValidateArgs),
+    /// The desktop app (the default without a subcommand).
+    Gui(gui::GuiArgs),
 }
 
 /// Runs `f` on a rayon pool of `threads` workers (all cores when `None`).
@@ -92,5 +95,6 @@ pub fn run(command: Command) -> anyhow::Result<i32> {
         Command::Tilt(args) => tilt::run(args),
         Command::Doe(args) => doe::run(args),
         Command::Validate(args) => validate::run(args),
+        Command::Gui(args) => gui::run(args),
     }
 }

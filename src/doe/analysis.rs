@@ -31,8 +31,20 @@ impl Dataset {
         factors: Option<&[String]>,
     ) -> Result<Self, DoeError> {
         let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| DoeError::BadInput(format!("{file}: {e}")))?;
+        Self::from_csv_text(&text, &file, response, factors)
+    }
+
+    /// As [`Dataset::from_csv`], from the CSV text; `file` names it in errors.
+    pub fn from_csv_text(
+        text: &str,
+        file: &str,
+        response: &str,
+        factors: Option<&[String]>,
+    ) -> Result<Self, DoeError> {
         let bad = |m: String| DoeError::BadInput(format!("{file}: {m}"));
-        let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
         let headers: Vec<String> = reader
             .headers()
             .map_err(|e| bad(e.to_string()))?

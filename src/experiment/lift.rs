@@ -18,7 +18,9 @@ use glam::{DQuat, DVec3};
 use serde::Serialize;
 
 use super::preset::{LoadedPreset, TemplateFile};
-use super::recording::{Header, RecordingError, RecordingWriter, recorded_template};
+use super::recording::{
+    Frame, Header, RecordedBody, RecordingError, RecordingWriter, recorded_template,
+};
 use crate::dem::timestep::rayleigh_time_step_s;
 use crate::dem::walls::{Wall, WallShape};
 use crate::dem::{BodySpec, DemError, MassProperties, PairTable, World, WorldConfig};
@@ -109,6 +111,15 @@ pub struct PhaseMark {
     pub start_step: u64,
 }
 
+/// What a frame sink receives: the header once, then every recorded frame as it is made.
+#[derive(Clone, Debug)]
+pub enum FrameEvent {
+    /// Geometry and templates.
+    Header(Header),
+    /// One frame.
+    Frame(Frame),
+}
+
 /// Options of one run beyond the preset.
 #[derive(Default)]
 pub struct LiftOptions<'a> {
@@ -116,6 +127,8 @@ pub struct LiftOptions<'a> {
     pub recording: Option<PathBuf>,
     /// Set to stop the run.
     pub cancel: Option<&'a AtomicBool>,
+    /// Receives the recording as it is made (the app scrubs it while the run goes on).
+    pub frames: Option<&'a mut (dyn FnMut(FrameEvent) + Send)>,
 }
 
 /// The finished lift.
@@ -156,7 +169,7 @@ fn random_orientation(rng: &mut SeededRng) -> DQuat {
 /// Runs one lift as the preset describes; `progress` is called at every recorded frame.
 pub fn run_lift(
     preset: &LoadedPreset,
-    options: LiftOptions<'_>,
+    mut options: LiftOptions<'_>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<LiftOutcome, RunError> {
     let started = Instant::now();
@@ -209,6 +222,9 @@ pub fn run_lift(
         cylinder_height_m: p.cylinder.height_m,
         plate_size_m: p.plate.size_m,
     };
+    if let Some(sink) = options.frames.as_mut() {
+        sink(FrameEvent::Header(header.clone()));
+    }
     let mut writer = match &options.recording {
         Some(path) => Some(RecordingWriter::create(path, &header)?),
         None => None,
@@ -221,8 +237,11 @@ pub fn run_lift(
         (scale_min, scale_max),
         bound_ref,
         cylinder,
-        &mut writer,
-        &options,
+        &mut Recorder {
+            writer: &mut writer,
+            sink: options.frames.take(),
+        },
+        options.cancel,
         progress,
     );
     match (result, writer) {
@@ -259,8 +278,8 @@ fn simulate(
     (scale_min, scale_max): (f64, f64),
     bound_ref: f64,
     cylinder: usize,
-    writer: &mut Option<RecordingWriter>,
-    options: &LiftOptions<'_>,
+    recorder: &mut Recorder<'_, '_>,
+    cancel: Option<&AtomicBool>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Vec<f32>, Vec<PhaseMark>), RunError> {
     let p = &preset.preset;
@@ -362,7 +381,7 @@ fn simulate(
         world.step();
 
         if world.steps % CHECK_EVERY == 0 {
-            if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 return Err(RunError::Cancelled);
             }
             let active = world.bodies.active.iter().filter(|a| **a).count().max(1);
@@ -411,7 +430,7 @@ fn simulate(
                     if t - phase_start >= p.stop.post_min_s
                         && (at_rest || t - phase_start >= p.stop.post_max_s) =>
                 {
-                    record(world, writer, &scales, phase, cylinder)?;
+                    recorder.record(world, &scales, phase, cylinder)?;
                     report(world, phase, ke_per_clump, cylinder, 1.0, progress);
                     return Ok((scales, phases));
                 }
@@ -433,7 +452,7 @@ fn simulate(
             }
         }
         if world.time_s >= next_frame {
-            record(world, writer, &scales, phase, cylinder)?;
+            recorder.record(world, &scales, phase, cylinder)?;
             report(
                 world,
                 phase,
@@ -454,20 +473,47 @@ fn cylinder_base_z(world: &World, cylinder: usize) -> f64 {
     }
 }
 
-fn record(
-    world: &World,
-    writer: &mut Option<RecordingWriter>,
-    scales: &[f32],
-    phase: Phase,
-    cylinder: usize,
-) -> Result<(), RunError> {
-    if let Some(w) = writer {
+/// Where frames go: the recording file and the live sink.
+struct Recorder<'w, 's> {
+    writer: &'w mut Option<RecordingWriter>,
+    sink: Option<&'s mut (dyn FnMut(FrameEvent) + Send)>,
+}
+
+impl Recorder<'_, '_> {
+    fn record(
+        &mut self,
+        world: &World,
+        scales: &[f32],
+        phase: Phase,
+        cylinder: usize,
+    ) -> Result<(), RunError> {
         let cyl = world.walls[cylinder]
             .active
             .then(|| cylinder_base_z(world, cylinder));
-        w.frame(world, scales, phase.code(), cyl)?;
+        if let Some(w) = self.writer.as_mut() {
+            w.frame(world, scales, phase.code(), cyl)?;
+        }
+        if let Some(sink) = self.sink.as_mut() {
+            let b = &world.bodies;
+            let bodies = (0..b.len())
+                .map(|i| RecordedBody {
+                    template: b.tag[i] as u16,
+                    active: b.active[i],
+                    scale: scales.get(i).copied().unwrap_or(1.0),
+                    pos: b.pos[i].as_vec3(),
+                    quat: b.quat[i].as_quat(),
+                })
+                .collect();
+            sink(FrameEvent::Frame(Frame {
+                time_s: world.time_s,
+                phase: phase.code(),
+                cylinder_base_z_m: cyl.unwrap_or(0.0),
+                cylinder_present: cyl.is_some(),
+                bodies,
+            }));
+        }
+        Ok(())
     }
-    Ok(())
 }
 
 fn report(

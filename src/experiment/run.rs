@@ -80,14 +80,30 @@ pub fn run_and_measure(
     cancel: Option<&std::sync::atomic::AtomicBool>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunResult, RunFailure> {
+    let options = LiftOptions {
+        recording: None,
+        cancel,
+        frames: None,
+    };
+    run_and_measure_with(preset, out, threads, options, progress)
+}
+
+/// As [`run_and_measure`], with every lift option (the recording path is set from `out`).
+pub fn run_and_measure_with(
+    preset: &LoadedPreset,
+    out: Option<&Path>,
+    threads: usize,
+    mut options: LiftOptions<'_>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunResult, RunFailure> {
     if let Some(dir) = out {
         std::fs::create_dir_all(dir).map_err(|source| RunFailure::Write {
             file: dir.display().to_string(),
             source,
         })?;
     }
-    let recording = out.map(|d| d.join("recording.rpr"));
-    let outcome = run_lift(preset, LiftOptions { recording, cancel }, progress)?;
+    options.recording = out.map(|d| d.join("recording.rpr"));
+    let outcome = run_lift(preset, options, progress)?;
     let spheres = heap_spheres(&outcome.world);
     let views = measure_views(&spheres, &preset.preset, None)?;
     let flanks = flank_records(&views);

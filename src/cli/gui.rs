@@ -1,0 +1,41 @@
+//! `repose gui` (and `repose` alone): the desktop app.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+/// Flags of `repose gui`.
+#[derive(Debug, Args, Default)]
+pub struct GuiArgs {
+    /// Open the app, load the paper preset and a short demo run, save one PNG per main view into DIR, exit.
+    #[arg(long, value_name = "DIR")]
+    screenshot: Option<PathBuf>,
+    /// Simulate the paper preset in the background for this many seconds, print the app's frame rate, exit.
+    #[arg(long, value_name = "SECONDS")]
+    fps_seconds: Option<f64>,
+}
+
+/// Runs the app.
+#[cfg(feature = "gui")]
+pub fn run(a: GuiArgs) -> anyhow::Result<i32> {
+    let options = repose::gui::LaunchOptions {
+        screenshot_dir: a.screenshot,
+        fps_seconds: a.fps_seconds,
+    };
+    match repose::gui::run_app(options) {
+        Ok(()) => Ok(0),
+        Err(e) => {
+            eprintln!("{e}");
+            Ok(1)
+        }
+    }
+}
+
+/// Without the `gui` feature there is no app.
+#[cfg(not(feature = "gui"))]
+pub fn run(_a: GuiArgs) -> anyhow::Result<i32> {
+    eprintln!(
+        "this build has no desktop app (built without the `gui` feature); use the headless subcommands (repose --help)"
+    );
+    Ok(1)
+}

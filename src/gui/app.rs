@@ -1,0 +1,488 @@
+//! The app: state, the view switch, and the scripted modes (screenshots, frame-rate measurement).
+
+use std::path::PathBuf;
+use std::sync::mpsc::{Receiver, channel};
+use std::time::Instant;
+
+use eframe::egui;
+use serde::{Deserialize, Serialize};
+
+use super::LaunchOptions;
+use super::design::DesignView;
+use super::friction::FrictionView;
+use super::params::ParamsView;
+use super::photo::PhotoView;
+use super::presets::PresetsView;
+use super::run_view::RunView;
+use super::silhouettes::SilhouettesView;
+use super::validate::ValidateView;
+use crate::experiment::preset::{Preset, PresetError};
+
+/// The built-in presets, so the app works from any folder.
+pub const PAPER_PRESET: &str = include_str!("../../presets/paper-anthracite.toml");
+/// See [`PAPER_PRESET`].
+pub const DEMO_PRESET: &str = include_str!("../../presets/demo-fast.toml");
+
+/// The main views.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum View {
+    /// The preset as a table.
+    Parameters,
+    /// Launch and scrub cylinder lifts.
+    Run,
+    /// Silhouettes and flank fits.
+    Silhouettes,
+    /// The design, its runs and analysis.
+    Design,
+    /// Static friction.
+    Friction,
+    /// A heap photograph.
+    Photo,
+    /// Replicates against measured angles.
+    Validate,
+    /// Open and save presets.
+    Presets,
+}
+
+impl View {
+    /// All views in tab order.
+    pub const ALL: [View; 8] = [
+        View::Parameters,
+        View::Run,
+        View::Silhouettes,
+        View::Design,
+        View::Friction,
+        View::Photo,
+        View::Validate,
+        View::Presets,
+    ];
+
+    /// Tab label.
+    pub fn label(self) -> &'static str {
+        match self {
+            View::Parameters => "Parameters",
+            View::Run => "Run",
+            View::Silhouettes => "Silhouettes",
+            View::Design => "Design",
+            View::Friction => "Friction",
+            View::Photo => "Photo",
+            View::Validate => "Validate",
+            View::Presets => "Presets",
+        }
+    }
+}
+
+/// What is kept between sessions (eframe storage).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default)]
+pub struct AppState {
+    /// Format version of this struct.
+    pub version: u32,
+    /// The open view.
+    pub view: View,
+    /// The preset being edited, as TOML.
+    pub preset_text: String,
+    /// Where it was loaded from or saved to.
+    pub preset_path: Option<PathBuf>,
+    /// Recently used preset and design files.
+    pub recent: Vec<PathBuf>,
+    /// Edits not yet saved to `preset_path`.
+    pub dirty: bool,
+    /// The design being edited, as TOML.
+    pub design_text: String,
+    /// Inclined-plate angles, coal–coal and coal–steel.
+    pub friction_angles: [String; 2],
+    /// Measured angles for validation.
+    pub measured_angles: String,
+    /// Validation replicates.
+    pub replicates: usize,
+}
+
+impl Default for AppState {
+    fn default() -> Self {
+        Self {
+            version: 1,
+            view: View::Parameters,
+            preset_text: PAPER_PRESET.to_string(),
+            preset_path: None,
+            recent: Vec::new(),
+            dirty: false,
+            design_text: include_str!("../../presets/paper-table2.toml").to_string(),
+            friction_angles: ["27.5, 28.5, 28".into(), "21, 21, 20.5".into()],
+            measured_angles: "31.72, 33.26, 29.37".into(),
+            replicates: 3,
+        }
+    }
+}
+
+/// A question the app asks before it discards something.
+pub enum Confirm {
+    /// Replace the edited preset by this text (and path).
+    ReplacePreset(String, Option<PathBuf>),
+}
+
+/// The workbench.
+pub struct App {
+    /// Persisted state.
+    pub state: AppState,
+    /// The preset parsed from `state.preset_text` (the last valid one when the text is invalid).
+    pub preset: Preset,
+    /// The current validation error, if any.
+    pub preset_error: Option<PresetError>,
+    /// Views.
+    pub params: ParamsView,
+    /// See [`RunView`].
+    pub run: RunView,
+    /// See [`SilhouettesView`].
+    pub silhouettes: SilhouettesView,
+    /// See [`DesignView`].
+    pub design: DesignView,
+    /// See [`FrictionView`].
+    pub friction: FrictionView,
+    /// See [`PhotoView`].
+    pub photo: PhotoView,
+    /// See [`ValidateView`].
+    pub validate: ValidateView,
+    /// See [`PresetsView`].
+    pub presets: PresetsView,
+    /// A pending confirmation.
+    pub confirm: Option<Confirm>,
+    /// Repaint context for background jobs (None in tests).
+    pub ctx: Option<egui::Context>,
+    launch: LaunchOptions,
+    script: Option<Script>,
+    frame_times: Vec<f64>,
+    last_frame: Option<Instant>,
+}
+
+enum ScriptStep {
+    WaitRun,
+    Show(usize, u32),
+    Waiting(usize, Receiver<std::sync::Arc<egui::ColorImage>>),
+    Done,
+}
+
+struct Script {
+    step: ScriptStep,
+    started: Instant,
+}
+
+impl Default for App {
+    fn default() -> Self {
+        Self::new(AppState::default(), None)
+    }
+}
+
+impl App {
+    /// An app over a state; `ctx` lets background jobs repaint.
+    pub fn new(state: AppState, ctx: Option<egui::Context>) -> Self {
+        Self::with_launch(state, LaunchOptions::default(), ctx)
+    }
+
+    /// An app started with launch options.
+    pub fn with_launch(state: AppState, launch: LaunchOptions, ctx: Option<egui::Context>) -> Self {
+        let (preset, preset_error) = match Preset::parse(&state.preset_text, "preset", &[]) {
+            Ok(p) => (p, None),
+            Err(e) => (
+                Preset::parse(PAPER_PRESET, "paper-anthracite.toml", &[])
+                    .unwrap_or_else(|_| unreachable_preset()),
+                Some(e),
+            ),
+        };
+        let design = DesignView::new(&state.design_text);
+        let mut app = Self {
+            state,
+            preset,
+            preset_error,
+            params: ParamsView::default(),
+            run: RunView::default(),
+            silhouettes: SilhouettesView::default(),
+            design,
+            friction: FrictionView::default(),
+            photo: PhotoView::default(),
+            validate: ValidateView::default(),
+            presets: PresetsView::default(),
+            confirm: None,
+            ctx,
+            launch,
+            script: None,
+            frame_times: Vec::new(),
+            last_frame: None,
+        };
+        if app.launch.screenshot_dir.is_some() {
+            // A short demo run gives the Run and Silhouettes views something to show.
+            app.replace_preset(PAPER_PRESET.to_string(), None);
+            let demo = Preset::parse(
+                DEMO_PRESET,
+                "demo-fast.toml",
+                &["particles.count=120".into()],
+            )
+            .ok();
+            if let Some(demo) = demo {
+                app.run.start(&demo, app.ctx.clone());
+            }
+            app.script = Some(Script {
+                step: ScriptStep::WaitRun,
+                started: Instant::now(),
+            });
+        } else if app.launch.fps_seconds.is_some() {
+            let preset = app.preset.clone();
+            app.run.start(&preset, app.ctx.clone());
+            app.state.view = View::Run;
+            app.script = Some(Script {
+                step: ScriptStep::Done,
+                started: Instant::now(),
+            });
+        }
+        app
+    }
+
+    /// Parses edited preset text; keeps the last valid preset when it is refused.
+    pub fn set_preset_text(&mut self, text: String) {
+        match Preset::parse(&text, "preset", &[]) {
+            Ok(p) => {
+                self.preset = p;
+                self.preset_error = None;
+            }
+            Err(e) => self.preset_error = Some(e),
+        }
+        self.state.preset_text = text;
+    }
+
+    /// Replaces the preset (no question asked).
+    pub fn replace_preset(&mut self, text: String, path: Option<PathBuf>) {
+        self.set_preset_text(text);
+        self.state.preset_path = path;
+        self.state.dirty = false;
+    }
+
+    /// Replaces the preset, asking first when there are unsaved edits.
+    pub fn open_preset(&mut self, text: String, path: Option<PathBuf>) {
+        if self.state.dirty {
+            self.confirm = Some(Confirm::ReplacePreset(text, path));
+        } else {
+            self.replace_preset(text, path);
+        }
+    }
+
+    /// Writes the edited preset struct back to the text (after a table edit).
+    pub fn preset_edited(&mut self) {
+        match self.preset.validate("preset") {
+            Ok(()) => self.preset_error = None,
+            Err(e) => self.preset_error = Some(e),
+        }
+        if let Ok(text) = toml::to_string_pretty(&self.preset) {
+            self.state.preset_text = text;
+        }
+        self.state.dirty = true;
+    }
+
+    /// Mean frame rate over the frames seen so far, fps.
+    pub fn frame_rate(&self) -> f64 {
+        let n = self.frame_times.len();
+        if n < 2 {
+            return 0.0;
+        }
+        let total: f64 = self.frame_times.iter().sum();
+        n as f64 / total
+    }
+
+    /// Lays out the whole app.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let now = Instant::now();
+        if let Some(last) = self.last_frame {
+            self.frame_times.push((now - last).as_secs_f64());
+            if self.frame_times.len() > 600 && self.launch.fps_seconds.is_none() {
+                self.frame_times.drain(..300);
+            }
+        }
+        self.last_frame = Some(now);
+        self.run.poll();
+        self.design.poll();
+        self.friction.poll();
+        self.validate.poll();
+
+        egui::Panel::top("tabs").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.heading("Repose");
+                ui.separator();
+                for v in View::ALL {
+                    ui.selectable_value(&mut self.state.view, v, v.label());
+                }
+                ui.separator();
+                let name = self
+                    .state
+                    .preset_path
+                    .as_ref()
+                    .map_or("built-in paper preset".to_string(), |p| {
+                        p.display().to_string()
+                    });
+                ui.label(format!(
+                    "{}{}",
+                    name,
+                    if self.state.dirty { " (edited)" } else { "" }
+                ));
+            });
+        });
+        egui::Panel::bottom("status").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label(self.run.status_line());
+                ui.separator();
+                ui.label(format!("{:.0} fps", self.frame_rate()));
+            });
+        });
+        egui::CentralPanel::default().show(ui, |ui| match self.state.view {
+            View::Parameters => super::params::ui(self, ui),
+            View::Run => self.run.ui(ui, &self.preset.clone(), self.ctx.clone()),
+            View::Silhouettes => self.silhouettes.ui(ui, &self.run, &self.preset),
+            View::Design => self
+                .design
+                .ui(ui, &mut self.state.design_text, self.ctx.clone()),
+            View::Friction => self.friction.ui(
+                ui,
+                &mut self.state.friction_angles,
+                &self.preset,
+                self.ctx.clone(),
+            ),
+            View::Photo => self.photo.ui(ui),
+            View::Validate => self
+                .validate
+                .ui(ui, &mut self.state, &self.preset, self.ctx.clone()),
+            View::Presets => super::presets::ui(self, ui),
+        });
+        self.confirm_ui(ui);
+        self.script_step(ui);
+        if self.run.running() || self.launch.fps_seconds.is_some() {
+            ui.ctx().request_repaint();
+        }
+    }
+
+    fn confirm_ui(&mut self, ui: &mut egui::Ui) {
+        let Some(Confirm::ReplacePreset(_, _)) = &self.confirm else {
+            return;
+        };
+        let mut answer = None;
+        egui::Window::new("Discard unsaved edits?")
+            .collapsible(false)
+            .resizable(false)
+            .show(ui.ctx(), |ui| {
+                ui.label("The preset has edits that are not saved. Replace it anyway?");
+                ui.horizontal(|ui| {
+                    if ui.button("Discard edits").clicked() {
+                        answer = Some(true);
+                    }
+                    if ui.button("Keep editing").clicked() {
+                        answer = Some(false);
+                    }
+                });
+            });
+        match answer {
+            Some(true) => {
+                if let Some(Confirm::ReplacePreset(text, path)) = self.confirm.take() {
+                    self.replace_preset(text, path);
+                }
+            }
+            Some(false) => self.confirm = None,
+            None => {}
+        }
+    }
+
+    /// Screenshot and frame-rate scripts.
+    fn script_step(&mut self, ui: &mut egui::Ui) {
+        let Some(script) = self.script.as_mut() else {
+            return;
+        };
+        let ctx = ui.ctx().clone();
+        if let Some(seconds) = self.launch.fps_seconds {
+            if script.started.elapsed().as_secs_f64() >= seconds {
+                let n = self.frame_times.len();
+                let fps = self.frame_rate();
+                let worst = self.frame_times.iter().copied().fold(0.0, f64::max);
+                eprintln!(
+                    "frame rate over {seconds:.0} s while simulating: {fps:.1} fps mean ({n} frames, slowest {:.0} ms); {}",
+                    worst * 1e3,
+                    self.run.status_line()
+                );
+                self.run.cancel();
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                self.script = None;
+            }
+            return;
+        }
+        let Some(dir) = self.launch.screenshot_dir.clone() else {
+            return;
+        };
+        ctx.request_repaint();
+        match &mut script.step {
+            ScriptStep::WaitRun => {
+                let timed_out = script.started.elapsed().as_secs() > 300;
+                if !self.run.running() || timed_out {
+                    self.run.select_last_frame();
+                    script.step = ScriptStep::Show(0, 0);
+                }
+            }
+            ScriptStep::Show(k, frames) => {
+                self.state.view = View::ALL[*k];
+                *frames += 1;
+                // Let the view settle for a few frames (textures, layout) before the shot.
+                if *frames >= 4 {
+                    let (tx, rx) = channel();
+                    ctx.request_screenshot(move |img| {
+                        let _ = tx.send(img);
+                    });
+                    script.step = ScriptStep::Waiting(*k, rx);
+                }
+            }
+            ScriptStep::Waiting(k, rx) => {
+                if let Ok(img) = rx.try_recv() {
+                    let name =
+                        format!("{:02}-{}.png", *k + 1, View::ALL[*k].label().to_lowercase());
+                    let path = dir.join(name);
+                    let bytes: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_array()).collect();
+                    let _ = std::fs::create_dir_all(&dir);
+                    let mut png = Vec::new();
+                    let ok =
+                        image::RgbaImage::from_raw(img.size[0] as u32, img.size[1] as u32, bytes)
+                            .map(|i| {
+                                i.write_to(
+                                    &mut std::io::Cursor::new(&mut png),
+                                    image::ImageFormat::Png,
+                                )
+                                .is_ok()
+                            })
+                            .unwrap_or(false);
+                    if ok && crate::fsutil::atomic_write(&path, &png).is_ok() {
+                        eprintln!("wrote {}", path.display());
+                    } else {
+                        eprintln!("could not write {}", path.display());
+                    }
+                    let next = *k + 1;
+                    script.step = if next < View::ALL.len() {
+                        ScriptStep::Show(next, 0)
+                    } else {
+                        ScriptStep::Done
+                    };
+                }
+            }
+            ScriptStep::Done => {
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                self.script = None;
+            }
+        }
+    }
+}
+
+/// The built-in paper preset always parses (a test checks it); this is only the type-level fallback.
+fn unreachable_preset() -> Preset {
+    toml::from_str(PAPER_PRESET).unwrap_or_else(|_| panic!("the built-in paper preset must parse"))
+}
+
+impl eframe::App for App {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        App::ui(self, ui);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, eframe::APP_KEY, &self.state);
+    }
+}

@@ -1,0 +1,687 @@
+//! Design: factors and levels, the campaign with per-run progress, results, range analysis, regression,
+//! the regression surface with the target iso-line, and the inverse solve.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use eframe::egui::{self, Color32};
+
+use super::jobs::Job;
+use crate::doe::analysis::{Analysis, Dataset, analyze};
+use crate::doe::design::DesignFile;
+use crate::doe::regression::TermSet;
+use crate::doe::solve::solve;
+use crate::experiment::campaign::{Campaign, CampaignEvent, RunRow, run_campaign};
+
+/// What the campaign job sends.
+pub enum DesignEvent {
+    /// A run started.
+    Started(usize, usize),
+    /// A run finished.
+    Finished(RunRow),
+    /// The campaign ended.
+    Done(Result<(), String>),
+}
+
+/// State of the view.
+pub struct DesignView {
+    /// The design being edited.
+    pub design: Option<DesignFile>,
+    /// Why the design text is refused.
+    pub error: Option<String>,
+    /// Levels as edited text per factor.
+    pub levels_text: Vec<String>,
+    /// Finished runs.
+    pub rows: Vec<RunRow>,
+    /// Runs started and not finished.
+    pub running: Vec<(usize, usize)>,
+    /// The analysis of `rows`.
+    pub analysis: Option<Result<Analysis, String>>,
+    /// Regression terms.
+    pub terms: TermSet,
+    /// Factor solved for, and fixed values of the others.
+    pub solve_for: usize,
+    /// Fixed values for the inverse solve.
+    pub fixed: BTreeMap<String, f64>,
+    /// Result of the inverse solve.
+    pub solution: Option<Result<String, String>>,
+    /// The surface's two factors.
+    pub axes: (usize, usize),
+    job: Option<Job<DesignEvent>>,
+    /// Where the campaign writes.
+    pub out: PathBuf,
+}
+
+impl DesignView {
+    /// A view over design text.
+    pub fn new(text: &str) -> Self {
+        let mut v = Self {
+            design: None,
+            error: None,
+            levels_text: Vec::new(),
+            rows: Vec::new(),
+            running: Vec::new(),
+            analysis: None,
+            terms: TermSet::Linear,
+            solve_for: 0,
+            fixed: BTreeMap::new(),
+            solution: None,
+            axes: (0, 1),
+            job: None,
+            out: PathBuf::from("doe-app"),
+        };
+        v.set_text(text);
+        // Start from the paper's own results, so the analysis tables are there from the first look.
+        v.load_paper_table3();
+        v
+    }
+
+    fn set_text(&mut self, text: &str) {
+        match DesignFile::parse(text, "design") {
+            Ok(d) => {
+                self.levels_text = d
+                    .factors
+                    .iter()
+                    .map(|f| {
+                        f.levels
+                            .iter()
+                            .map(|l| l.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    })
+                    .collect();
+                for f in &d.factors {
+                    self.fixed
+                        .entry(f.name.clone())
+                        .or_insert(f.levels[f.levels.len() / 2]);
+                }
+                self.design = Some(d);
+                self.error = None;
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// Loads finished runs from a CSV file (a campaign's runs.csv) and analyses them.
+    pub fn load_runs_csv(&mut self, path: &Path) {
+        match std::fs::read_to_string(path) {
+            Ok(text) => self.load_runs_text(&text, &path.display().to_string()),
+            Err(e) => self.analysis = Some(Err(format!("{}: {e}", path.display()))),
+        }
+    }
+
+    /// Loads the paper's Table 3 (built in) and analyses it.
+    pub fn load_paper_table3(&mut self) {
+        self.load_runs_text(
+            include_str!("../../presets/paper-table3.csv"),
+            "paper Table 3",
+        );
+    }
+
+    /// Loads finished runs from CSV text and analyses them.
+    pub fn load_runs_text(&mut self, text: &str, name: &str) {
+        let Some(d) = &self.design else { return };
+        let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
+        match Dataset::from_csv_text(text, name, "angle_deg", Some(&names)) {
+            Ok(data) => {
+                self.rows = (0..data.response.len())
+                    .map(|i| RunRow {
+                        index: i + 1,
+                        replicate: 1,
+                        factors: names
+                            .iter()
+                            .cloned()
+                            .zip(data.columns.iter().map(|c| c[i]))
+                            .collect(),
+                        angle_deg: data.response[i],
+                        flanks_deg: Vec::new(),
+                        seed: 0,
+                    })
+                    .collect();
+                self.reanalyse();
+            }
+            Err(e) => self.analysis = Some(Err(e.to_string())),
+        }
+    }
+
+    /// Recomputes the analysis from the rows.
+    pub fn reanalyse(&mut self) {
+        let Some(d) = &self.design else { return };
+        let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
+        let data = Dataset {
+            factors: names.clone(),
+            columns: names
+                .iter()
+                .map(|n| {
+                    self.rows
+                        .iter()
+                        .map(|r| r.factors.get(n).copied().unwrap_or(f64::NAN))
+                        .collect()
+                })
+                .collect(),
+            response: self.rows.iter().map(|r| r.angle_deg).collect(),
+        };
+        self.analysis =
+            Some(analyze(&data, d.target_angle_deg, self.terms).map_err(|e| e.to_string()));
+        self.solution = None;
+        if let (Some(Ok(a)), Some(name)) = (&self.analysis, names.get(self.solve_for)) {
+            let fixed: BTreeMap<String, f64> = self
+                .fixed
+                .iter()
+                .filter(|(k, _)| *k != name && names.contains(k))
+                .map(|(k, v)| (k.clone(), *v))
+                .collect();
+            self.solution = Some(
+                solve(&a.regression, &data, name, &fixed, d.target_angle_deg)
+                    .map(|(s, i)| {
+                        format!(
+                            "{name} = {:.4} (95 % interval {:.4} … {:.4}) with {:?}",
+                            s[name], i.low, i.high, fixed
+                        )
+                    })
+                    .map_err(|e| e.to_string()),
+            );
+        }
+    }
+
+    /// Takes campaign events.
+    pub fn poll(&mut self) {
+        let Some(job) = &self.job else { return };
+        let mut changed = false;
+        for e in job.drain() {
+            match e {
+                DesignEvent::Started(i, r) => self.running.push((i, r)),
+                DesignEvent::Finished(row) => {
+                    self.running.retain(|x| *x != (row.index, row.replicate));
+                    self.rows
+                        .retain(|r| !(r.index == row.index && r.replicate == row.replicate));
+                    self.rows.push(row);
+                    self.rows.sort_by_key(|r| (r.index, r.replicate));
+                    changed = true;
+                }
+                DesignEvent::Done(r) => {
+                    self.running.clear();
+                    if let Err(e) = r {
+                        self.analysis = Some(Err(e));
+                    }
+                }
+            }
+        }
+        let finished = !job.running();
+        if changed && self.rows.len() >= 3 {
+            self.reanalyse();
+        }
+        if finished {
+            self.job = None;
+        }
+    }
+
+    fn start(&mut self, design_text: &str, ctx: Option<egui::Context>) {
+        let dir = std::env::current_dir().unwrap_or_default().join("presets");
+        let path = self.out.join("design.toml");
+        let text = design_text.to_string();
+        let out = self.out.clone();
+        self.rows.clear();
+        self.job = Some(Job::spawn("repose-campaign", ctx, move |jc| {
+            let result = (|| -> Result<(), String> {
+                std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+                // The design names its base preset relative to presets/.
+                let mut d: DesignFile = toml::from_str(&text).map_err(|e| e.to_string())?;
+                d.base_preset = dir.join(&d.base_preset).display().to_string();
+                let body = toml::to_string(&d).map_err(|e| e.to_string())?;
+                crate::fsutil::atomic_write(&path, body.as_bytes()).map_err(|e| e.to_string())?;
+                let c = Campaign::load(&path).map_err(|e| e.to_string())?;
+                let threads = std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1);
+                let jobs = threads.saturating_sub(1).max(1);
+                run_campaign(&c, &out, jobs, 1, true, None, &|e| {
+                    match e {
+                        CampaignEvent::Started { index, replicate } => {
+                            jc.send(DesignEvent::Started(index, replicate))
+                        }
+                        CampaignEvent::Finished(r) => jc.send(DesignEvent::Finished(r)),
+                    };
+                })
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+            })();
+            jc.send(DesignEvent::Done(result));
+        }));
+    }
+
+    /// Shows the view.
+    pub fn ui(&mut self, ui: &mut egui::Ui, design_text: &mut String, ctx: Option<egui::Context>) {
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            self.factors_ui(ui, design_text);
+            ui.horizontal(|ui| {
+                let running = self.job.as_ref().is_some_and(Job::running);
+                if running {
+                    if ui.button("Stop campaign").clicked() {
+                        if let Some(j) = &self.job {
+                            j.cancel();
+                        }
+                    }
+                    ui.label(format!(
+                        "{} finished, running {:?}",
+                        self.rows.len(),
+                        self.running
+                    ));
+                } else if ui
+                    .add_enabled(self.design.is_some(), egui::Button::new("Run campaign"))
+                    .on_hover_text(format!(
+                        "every run into {}/runs.csv (resumes)",
+                        self.out.display()
+                    ))
+                    .clicked()
+                {
+                    self.start(design_text, ctx);
+                }
+                if ui
+                    .button("Load paper Table 3")
+                    .on_hover_text("the nine simulated angles the paper prints")
+                    .clicked()
+                {
+                    self.load_paper_table3();
+                }
+                if ui.button("Load runs.csv…").clicked() {
+                    if let Some(p) = rfd::FileDialog::new()
+                        .add_filter("CSV", &["csv"])
+                        .pick_file()
+                    {
+                        self.load_runs_csv(&p);
+                    }
+                }
+                egui::ComboBox::from_label("terms")
+                    .selected_text(format!("{:?}", self.terms))
+                    .show_ui(ui, |ui| {
+                        for t in [
+                            TermSet::Linear,
+                            TermSet::Interaction,
+                            TermSet::Quadratic,
+                            TermSet::Full,
+                        ] {
+                            if ui
+                                .selectable_value(&mut self.terms, t, format!("{t:?}"))
+                                .changed()
+                            {
+                                self.reanalyse();
+                            }
+                        }
+                    });
+            });
+            ui.columns(2, |cols| {
+                self.results_ui(&mut cols[0]);
+                self.solve_ui(&mut cols[1]);
+            });
+        });
+    }
+
+    fn factors_ui(&mut self, ui: &mut egui::Ui, design_text: &mut String) {
+        if let Some(e) = &self.error {
+            ui.colored_label(Color32::LIGHT_RED, e);
+        }
+        let Some(d) = &mut self.design else { return };
+        let mut changed = false;
+        for (f, text) in d.factors.iter_mut().zip(self.levels_text.iter_mut()) {
+            ui.horizontal(|ui| {
+                ui.label(format!("factor {}", f.name));
+                let l = ui.label("key");
+                changed |= ui
+                    .add(egui::TextEdit::singleline(&mut f.key).desired_width(300.0))
+                    .labelled_by(l.id)
+                    .changed();
+                let l = ui.label("levels");
+                if ui
+                    .add(egui::TextEdit::singleline(text).desired_width(180.0))
+                    .labelled_by(l.id)
+                    .changed()
+                {
+                    let parsed: Result<Vec<f64>, _> =
+                        text.split(',').map(|s| s.trim().parse::<f64>()).collect();
+                    if let Ok(levels) = parsed {
+                        f.levels = levels;
+                        changed = true;
+                    }
+                }
+            });
+        }
+        ui.horizontal(|ui| {
+            egui::ComboBox::from_label("array")
+                .selected_text(d.array.clone())
+                .show_ui(ui, |ui| {
+                    for a in ["full-factorial", "L4", "L9", "L16", "L27"] {
+                        changed |= ui
+                            .selectable_value(&mut d.array, a.to_string(), a)
+                            .changed();
+                    }
+                });
+            let l = ui.label("replicates");
+            changed |= ui
+                .add(egui::DragValue::new(&mut d.replicates).range(1..=50))
+                .labelled_by(l.id)
+                .changed();
+            let l = ui
+                .label("target θ (°)")
+                .on_hover_text("the measured angle of the real test (paper: 31.47°)");
+            changed |= ui
+                .add(
+                    egui::DragValue::new(&mut d.target_angle_deg)
+                        .range(1.0..=80.0)
+                        .speed(0.01),
+                )
+                .labelled_by(l.id)
+                .changed();
+            match d.points() {
+                Ok(p) => ui.label(format!(
+                    "{} design points × {} = {} runs",
+                    p.len(),
+                    d.replicates,
+                    p.len() * d.replicates
+                )),
+                Err(e) => ui.colored_label(Color32::LIGHT_RED, e.to_string()),
+            };
+        });
+        if changed {
+            if let Ok(t) = toml::to_string(&*d) {
+                *design_text = t;
+            }
+            self.reanalyse();
+        }
+    }
+
+    fn results_ui(&mut self, ui: &mut egui::Ui) {
+        let Some(d) = self.design.clone() else { return };
+        if !self.rows.is_empty() {
+            ui.heading("Runs");
+            egui::Grid::new("runs").striped(true).show(ui, |ui| {
+                ui.label("run");
+                ui.label("rep");
+                for f in &d.factors {
+                    ui.label(&f.name);
+                }
+                ui.label("θ (°)");
+                ui.label("error (%)");
+                ui.end_row();
+                for r in &self.rows {
+                    ui.label(r.index.to_string());
+                    ui.label(r.replicate.to_string());
+                    for f in &d.factors {
+                        ui.label(format!(
+                            "{}",
+                            r.factors.get(&f.name).copied().unwrap_or(f64::NAN)
+                        ));
+                    }
+                    ui.label(format!("{:.2}", r.angle_deg));
+                    ui.label(format!(
+                        "{:.2}",
+                        (r.angle_deg - d.target_angle_deg).abs() / d.target_angle_deg * 100.0
+                    ));
+                    ui.end_row();
+                }
+            });
+        }
+        let Some(analysis) = &self.analysis else {
+            return;
+        };
+        let a = match analysis {
+            Ok(a) => a.clone(),
+            Err(e) => {
+                ui.colored_label(Color32::LIGHT_RED, e);
+                return;
+            }
+        };
+        ui.heading("Range analysis")
+            .on_hover_text("on the percent error against the target, as Table 3");
+        egui::Grid::new("range").striped(true).show(ui, |ui| {
+            ui.label("");
+            for name in a.range_analysis.keys() {
+                ui.label(name);
+            }
+            ui.end_row();
+            let levels = a
+                .range_analysis
+                .values()
+                .map(|r| r.levels.len())
+                .max()
+                .unwrap_or(0);
+            for (label, pick) in [("K", 0), ("k", 1)] {
+                for l in 0..levels {
+                    ui.label(format!("{label}{}", l + 1));
+                    for r in a.range_analysis.values() {
+                        let v = if pick == 0 { r.K.get(l) } else { r.k.get(l) };
+                        ui.label(v.map_or(String::new(), |v| format!("{v:.2}")));
+                    }
+                    ui.end_row();
+                }
+            }
+            ui.label("R");
+            for r in a.range_analysis.values() {
+                ui.label(format!("{:.2}", r.R));
+            }
+            ui.end_row();
+            ui.label("optimal");
+            for (n, r) in &a.range_analysis {
+                ui.label(format!("{n}{} ({})", r.optimal_level, r.optimal_value));
+            }
+            ui.end_row();
+        });
+        let g = &a.regression;
+        ui.heading(format!(
+            "Regression: R² = {:.3}, adjusted {:.3}, F = {:.2} (p = {:.2e})",
+            g.r2, g.adj_r2, g.f, g.f_p
+        ));
+        egui::Grid::new("regression").striped(true).show(ui, |ui| {
+            for h in ["term", "coefficient", "std. error", "t", "p"] {
+                ui.label(h);
+            }
+            ui.end_row();
+            for t in &g.terms {
+                ui.label(&t.name);
+                ui.label(format!("{:.4}", t.coef));
+                ui.label(format!("{:.4}", t.std_err));
+                ui.label(format!("{:.3}", t.t));
+                let sig = if t.p < 0.001 {
+                    Color32::LIGHT_GREEN
+                } else if t.p < 0.05 {
+                    Color32::YELLOW
+                } else {
+                    Color32::GRAY
+                };
+                ui.colored_label(sig, format!("{:.4}", t.p));
+                ui.end_row();
+            }
+        });
+    }
+
+    fn solve_ui(&mut self, ui: &mut egui::Ui) {
+        let Some(d) = self.design.clone() else { return };
+        let Some(Ok(a)) = self.analysis.clone() else {
+            return;
+        };
+        ui.heading("Inverse solve");
+        ui.horizontal(|ui| {
+            let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
+            let mut changed = false;
+            egui::ComboBox::from_label("solve for")
+                .selected_text(names.get(self.solve_for).cloned().unwrap_or_default())
+                .show_ui(ui, |ui| {
+                    for (k, n) in names.iter().enumerate() {
+                        changed |= ui.selectable_value(&mut self.solve_for, k, n).changed();
+                    }
+                });
+            for (k, n) in names.iter().enumerate() {
+                if k == self.solve_for {
+                    continue;
+                }
+                let l = ui.label(format!("{n} ="));
+                let v = self.fixed.entry(n.clone()).or_insert(0.03);
+                changed |= ui
+                    .add(egui::DragValue::new(v).speed(0.001).max_decimals(4))
+                    .labelled_by(l.id)
+                    .changed();
+            }
+            if changed {
+                self.reanalyse();
+            }
+        });
+        match &self.solution {
+            Some(Ok(s)) => {
+                ui.label(s);
+            }
+            Some(Err(e)) => {
+                ui.colored_label(Color32::LIGHT_RED, e);
+            }
+            None => {}
+        }
+        if d.factors.len() >= 2 {
+            self.surface_ui(ui, &a, &d);
+        }
+    }
+
+    /// The fitted angle over two factors (others at their fixed values) as a heat map, the target iso-line
+    /// and the design points.
+    fn surface_ui(&mut self, ui: &mut egui::Ui, a: &Analysis, d: &DesignFile) {
+        let (ia, ib) = self.axes;
+        if ia >= d.factors.len() || ib >= d.factors.len() || ia == ib {
+            self.axes = (0, 1);
+            return;
+        }
+        ui.heading(format!(
+            "Fitted θ over {} and {} (target {:.2}° in white)",
+            d.factors[ia].name, d.factors[ib].name, d.target_angle_deg
+        ));
+        let span = |f: &crate::doe::design::Factor| {
+            let (lo, hi) = f
+                .levels
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |x, v| {
+                    (x.0.min(*v), x.1.max(*v))
+                });
+            let pad = 0.1 * (hi - lo);
+            (lo - pad, hi + pad)
+        };
+        let (xa, xb) = (span(&d.factors[ia]), span(&d.factors[ib]));
+        let n = 40usize;
+        let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
+        let value = |u: f64, v: f64| {
+            let x: Vec<f64> = names
+                .iter()
+                .enumerate()
+                .map(|(k, name)| {
+                    if k == ia {
+                        u
+                    } else if k == ib {
+                        v
+                    } else {
+                        self.fixed.get(name).copied().unwrap_or(0.0)
+                    }
+                })
+                .collect();
+            a.regression.predict(&x).0
+        };
+        let grid: Vec<Vec<f64>> = (0..=n)
+            .map(|j| {
+                (0..=n)
+                    .map(|i| {
+                        value(
+                            xa.0 + (xa.1 - xa.0) * i as f64 / n as f64,
+                            xb.0 + (xb.1 - xb.0) * j as f64 / n as f64,
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        let (lo, hi) = grid
+            .iter()
+            .flatten()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |x, v| {
+                (x.0.min(*v), x.1.max(*v))
+            });
+        let (resp, painter) = ui.allocate_painter(egui::vec2(420.0, 320.0), egui::Sense::hover());
+        let rect = resp.rect.shrink(24.0);
+        let to_screen = |u: f64, v: f64| {
+            egui::pos2(
+                rect.left() + rect.width() * ((u - xa.0) / (xa.1 - xa.0)) as f32,
+                rect.bottom() - rect.height() * ((v - xb.0) / (xb.1 - xb.0)) as f32,
+            )
+        };
+        let cw = rect.width() / n as f32;
+        let ch = rect.height() / n as f32;
+        for j in 0..n {
+            for i in 0..n {
+                let t = ((grid[j][i] - lo) / (hi - lo).max(1e-12)) as f32;
+                let c = Color32::from_rgb(
+                    (40.0 + 215.0 * t) as u8,
+                    (60.0 + 100.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
+                    (220.0 * (1.0 - t) + 20.0) as u8,
+                );
+                let min = egui::pos2(
+                    rect.left() + cw * i as f32,
+                    rect.bottom() - ch * (j + 1) as f32,
+                );
+                painter.rect_filled(
+                    egui::Rect::from_min_size(min, egui::vec2(cw + 0.5, ch + 0.5)),
+                    0.0,
+                    c,
+                );
+            }
+        }
+        // Marching squares for the iso-line θ = target.
+        let target = d.target_angle_deg;
+        let at = |i: usize, j: usize| grid[j][i] - target;
+        let pos = |i: f64, j: f64| {
+            to_screen(
+                xa.0 + (xa.1 - xa.0) * i / n as f64,
+                xb.0 + (xb.1 - xb.0) * j / n as f64,
+            )
+        };
+        for j in 0..n {
+            for i in 0..n {
+                let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+                let mut pts = Vec::new();
+                for k in 0..4 {
+                    let (p, q) = (corners[k], corners[(k + 1) % 4]);
+                    let (fp, fq) = (at(p.0, p.1), at(q.0, q.1));
+                    if (fp < 0.0) != (fq < 0.0) {
+                        let s = fp / (fp - fq);
+                        pts.push(pos(
+                            p.0 as f64 + s * (q.0 as f64 - p.0 as f64),
+                            p.1 as f64 + s * (q.1 as f64 - p.1 as f64),
+                        ));
+                    }
+                }
+                if pts.len() >= 2 {
+                    painter.line_segment([pts[0], pts[1]], egui::Stroke::new(2.0, Color32::WHITE));
+                }
+            }
+        }
+        for r in &self.rows {
+            if let (Some(u), Some(v)) = (r.factors.get(&names[ia]), r.factors.get(&names[ib])) {
+                painter.circle_filled(to_screen(*u, *v), 4.0, Color32::BLACK);
+                painter.circle_stroke(
+                    to_screen(*u, *v),
+                    4.0,
+                    egui::Stroke::new(1.0, Color32::WHITE),
+                );
+            }
+        }
+        painter.text(
+            rect.left_bottom() + egui::vec2(0.0, 4.0),
+            egui::Align2::LEFT_TOP,
+            format!("{} {:.3}…{:.3}", names[ia], xa.0, xa.1),
+            egui::FontId::proportional(11.0),
+            Color32::GRAY,
+        );
+        painter.text(
+            rect.left_top() - egui::vec2(0.0, 4.0),
+            egui::Align2::LEFT_BOTTOM,
+            format!(
+                "{} {:.3}…{:.3} · θ {lo:.1}°…{hi:.1}°",
+                names[ib], xb.0, xb.1
+            ),
+            egui::FontId::proportional(11.0),
+            Color32::GRAY,
+        );
+    }
+}

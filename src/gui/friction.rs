@@ -1,0 +1,165 @@
+//! Friction: inclined-plate angles to μ = tan α (Eq. 1), and the virtual tilt test.
+
+use eframe::egui;
+use egui_plot::{Line, Plot, Points};
+
+use super::jobs::Job;
+use crate::doe::friction::{FrictionResult, friction_from_angles};
+use crate::experiment::preset::{Preset, TemplateFile};
+use crate::experiment::tilt::{TiltResult, TiltSetup, run_tilt};
+
+/// State of the view.
+#[derive(Default)]
+pub struct FrictionView {
+    job: Option<Job<(usize, Result<TiltResult, String>)>>,
+    /// Virtual tilt results per pair.
+    pub tilt: [Option<Result<TiltResult, String>>; 2],
+}
+
+const PAIRS: [&str; 2] = [
+    "coal–coal (on glued flat coal)",
+    "coal–steel (on the stainless plate)",
+];
+
+impl FrictionView {
+    /// Takes tilt results.
+    pub fn poll(&mut self) {
+        if let Some(job) = &self.job {
+            for (k, r) in job.drain() {
+                self.tilt[k] = Some(r);
+            }
+            if !job.running() {
+                self.job = None;
+            }
+        }
+    }
+
+    fn start_tilt(&mut self, preset: &Preset, ctx: Option<egui::Context>) {
+        let p = preset.clone();
+        self.tilt = [None, None];
+        self.job = Some(Job::spawn("repose-tilt", ctx, move |jc| {
+            for k in 0..2 {
+                let r = (|| -> Result<TiltResult, String> {
+                    let t =
+                        TemplateFile::find(&p.particles.template, std::path::Path::new("presets"))
+                            .map_err(|e| e.to_string())?;
+                    let size = 0.5 * (p.particles.size_min_m + p.particles.size_max_m);
+                    let clump = t.clump().scaled(size / t.reference_size_m);
+                    let (plane, i) = if k == 0 {
+                        (p.materials.coal, p.interactions.coal_coal)
+                    } else {
+                        (p.materials.steel, p.interactions.coal_steel)
+                    };
+                    let mut s = TiltSetup::new(clump.clone(), p.materials.coal, plane, i);
+                    s.model = p.contact_model();
+                    s.orientation = clump
+                        .mass_properties(100)
+                        .map_err(|e| e.to_string())?
+                        .template_from_principal
+                        .inverse();
+                    run_tilt(&s).map_err(|e| e.to_string())
+                })();
+                jc.send((k, r));
+            }
+        }));
+    }
+
+    /// Shows the view.
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        angles: &mut [String; 2],
+        preset: &Preset,
+        ctx: Option<egui::Context>,
+    ) {
+        ui.label("Slide angles of the inclined-plate test, degrees, comma separated (the paper's section 2.1).");
+        let mut results: Vec<Option<FrictionResult>> = Vec::new();
+        egui::Grid::new("friction").striped(true).show(ui, |ui| {
+            for h in [
+                "pair",
+                "angles (°)",
+                "mean α (°)",
+                "SD sample / population (°)",
+                "μ = tan α",
+            ] {
+                ui.label(h);
+            }
+            ui.end_row();
+            for (k, text) in angles.iter_mut().enumerate() {
+                let l = ui.label(PAIRS[k]);
+                ui.add(egui::TextEdit::singleline(text).desired_width(160.0))
+                    .labelled_by(l.id);
+                let parsed: Result<Vec<f64>, _> = text
+                    .split(',')
+                    .filter(|s| !s.trim().is_empty())
+                    .map(|s| s.trim().parse::<f64>())
+                    .collect();
+                match parsed
+                    .map_err(|e| e.to_string())
+                    .and_then(|a| friction_from_angles(&a).map_err(|e| e.to_string()))
+                {
+                    Ok(r) => {
+                        ui.label(format!("{:.3}", r.mean_angle_deg));
+                        ui.label(format!(
+                            "{:.3} / {:.3}",
+                            r.std_angle_deg, r.std_angle_deg_population
+                        ));
+                        ui.label(egui::RichText::new(format!("{:.4}", r.mu)).strong());
+                        results.push(Some(r));
+                    }
+                    Err(e) => {
+                        ui.colored_label(egui::Color32::LIGHT_RED, e);
+                        results.push(None);
+                    }
+                }
+                ui.end_row();
+            }
+        });
+        Plot::new("tilt-angles").height(180.0).show(ui, |p| {
+            for (k, r) in results.iter().enumerate() {
+                if let Some(r) = r {
+                    let pts: Vec<[f64; 2]> = r
+                        .angles_deg
+                        .iter()
+                        .enumerate()
+                        .map(|(i, a)| [i as f64 + 1.0, *a])
+                        .collect();
+                    p.points(Points::new(PAIRS[k], pts).radius(4.0));
+                    let n = r.angles_deg.len() as f64;
+                    p.line(Line::new(
+                        format!("mean {}", PAIRS[k]),
+                        vec![[0.5, r.mean_angle_deg], [n + 0.5, r.mean_angle_deg]],
+                    ));
+                }
+            }
+        });
+        ui.separator();
+        ui.horizontal(|ui| {
+            let running = self.job.as_ref().is_some_and(Job::running);
+            if ui
+                .add_enabled(!running, egui::Button::new("Virtual tilt test"))
+                .on_hover_text("one lump of the preset's template on a plane tilted at 0.5°/s")
+                .clicked()
+            {
+                self.start_tilt(preset, ctx);
+            }
+            if running {
+                ui.spinner();
+            }
+        });
+        for (k, r) in self.tilt.iter().enumerate() {
+            match r {
+                Some(Ok(t)) => {
+                    ui.label(format!(
+                        "{}: moves ({}) at {:.2}° → μ = {:.4}; atan(μs) = {:.2}°",
+                        PAIRS[k], t.motion, t.slide_angle_deg, t.mu_from_tilt, t.expected_deg
+                    ));
+                }
+                Some(Err(e)) => {
+                    ui.colored_label(egui::Color32::LIGHT_RED, e);
+                }
+                None => {}
+            }
+        }
+    }
+}

@@ -1,0 +1,84 @@
+//! The desktop workbench: one module per view; every number comes from the same library calls as the CLI.
+
+mod app;
+mod design;
+mod friction;
+mod jobs;
+mod params;
+mod photo;
+mod presets;
+mod run_view;
+mod scene;
+mod silhouettes;
+mod validate;
+
+pub use app::{App, AppState, View};
+
+use std::path::PathBuf;
+
+/// How the app is started.
+#[derive(Clone, Debug, Default)]
+pub struct LaunchOptions {
+    /// Save one PNG per main view into this folder, then exit.
+    pub screenshot_dir: Option<PathBuf>,
+    /// Simulate the paper preset in the background for this many seconds, print the frame rate, then exit.
+    pub fps_seconds: Option<f64>,
+}
+
+/// Errors of the desktop app.
+#[derive(Debug, thiserror::Error)]
+pub enum GuiError {
+    /// No display to open a window on.
+    #[error(
+        "no display: the desktop app needs X11 or Wayland ({0}). Use the headless subcommands instead: \
+         repose run, measure, doe, analyze, friction, tilt, validate, verify, bench (see repose --help), \
+         or run the app under `xvfb-run -a repose`"
+    )]
+    NoDisplay(String),
+    /// The window system failed otherwise.
+    #[error("the desktop app failed: {0}")]
+    Failed(String),
+}
+
+/// Opens the app window and runs it until it is closed.
+pub fn run_app(options: LaunchOptions) -> Result<(), GuiError> {
+    let no_display = std::env::var_os("DISPLAY").is_none()
+        && std::env::var_os("WAYLAND_DISPLAY").is_none()
+        && std::env::var_os("WAYLAND_SOCKET").is_none();
+    if no_display {
+        return Err(GuiError::NoDisplay(
+            "neither DISPLAY nor WAYLAND_DISPLAY is set".into(),
+        ));
+    }
+    let native = eframe::NativeOptions {
+        viewport: eframe::egui::ViewportBuilder::default()
+            .with_inner_size([1280.0, 800.0])
+            .with_title("Repose"),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "Repose",
+        native,
+        Box::new(move |cc| {
+            let state = cc
+                .storage
+                .and_then(|s| eframe::get_value::<AppState>(s, eframe::APP_KEY));
+            let scripted = options.screenshot_dir.is_some() || options.fps_seconds.is_some();
+            // Scripted runs start from a clean state so screenshots are reproducible.
+            let state = if scripted { None } else { state };
+            Ok(Box::new(App::with_launch(
+                state.unwrap_or_default(),
+                options,
+                Some(cc.egui_ctx.clone()),
+            )))
+        }),
+    )
+    .map_err(|e| {
+        let m = e.to_string();
+        if m.contains("DISPLAY") || m.contains("WAYLAND") {
+            GuiError::NoDisplay(m)
+        } else {
+            GuiError::Failed(m)
+        }
+    })
+}

@@ -1,0 +1,139 @@
+//! Photo: the angle of repose of a real heap photograph.
+
+use std::path::PathBuf;
+
+use eframe::egui;
+
+use crate::imaging::overlay;
+use crate::imaging::photo::{PhotoMeasurement, PhotoOptions, load_gray, measure_gray};
+use crate::imaging::profile::Frame;
+
+/// State of the view.
+#[derive(Default)]
+pub struct PhotoView {
+    /// The photo.
+    pub path: Option<PathBuf>,
+    /// Its measurement or the refusal.
+    pub result: Option<Result<PhotoMeasurement, String>>,
+    overlay: Option<image::RgbImage>,
+    texture: Option<egui::TextureHandle>,
+    /// Band settings.
+    pub options: PhotoOptions,
+}
+
+impl PhotoView {
+    /// Measures the photo at `path`.
+    pub fn measure(&mut self, path: PathBuf) {
+        self.texture = None;
+        self.overlay = None;
+        let r = load_gray(&path).and_then(|g| measure_gray(&g, self.options));
+        self.result = Some(match r {
+            Ok((m, smooth)) => {
+                let frame = Frame {
+                    u0: 0.0,
+                    scale: 1.0,
+                    base_row: m.base_row,
+                };
+                self.overlay = Some(overlay::draw(&smooth, frame, &m.measurement));
+                Ok(m)
+            }
+            Err(e) => Err(e.to_string()),
+        });
+        self.path = Some(path);
+    }
+
+    /// Shows the view.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            if ui.button("Open photo…").clicked() {
+                if let Some(p) = rfd::FileDialog::new()
+                    .add_filter("image", &["png", "jpg", "jpeg"])
+                    .pick_file()
+                {
+                    self.measure(p);
+                }
+            }
+            let l = ui.label("band low");
+            let a = ui
+                .add(
+                    egui::DragValue::new(&mut self.options.band_low_fraction)
+                        .range(0.0..=0.8)
+                        .speed(0.005),
+                )
+                .labelled_by(l.id);
+            let l = ui.label("band high");
+            let b = ui
+                .add(
+                    egui::DragValue::new(&mut self.options.band_high_fraction)
+                        .range(0.1..=1.0)
+                        .speed(0.005),
+                )
+                .labelled_by(l.id);
+            if (a.changed() || b.changed())
+                && self.options.band_high_fraction > self.options.band_low_fraction
+            {
+                if let Some(p) = self.path.clone() {
+                    self.measure(p);
+                }
+            }
+            if let Some(img) = &self.overlay {
+                if ui.button("Save overlay…").clicked() {
+                    if let Some(p) = rfd::FileDialog::new()
+                        .add_filter("PNG", &["png"])
+                        .save_file()
+                    {
+                        let mut png = Vec::new();
+                        if img
+                            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+                            .is_ok()
+                        {
+                            let _ = crate::fsutil::atomic_write(&p, &png);
+                        }
+                    }
+                }
+            }
+        });
+        match &self.result {
+            None => {
+                ui.label("Open a photograph of a heap on its plate (PNG or JPEG): grey levels, Otsu threshold, the heap as the largest blob on the base line, least-squares flanks.");
+            }
+            Some(Err(e)) => {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+            Some(Ok(m)) => {
+                ui.heading(format!("θ = {:.2}°", m.measurement.angle_deg));
+                ui.label(format!(
+                    "flanks {} · Otsu threshold {} · heap {} than the background · base row {}{}",
+                    m.measurement
+                        .flanks
+                        .iter()
+                        .map(|f| format!("{:.2}°", f.angle_deg))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    m.threshold,
+                    if m.heap_is_dark { "darker" } else { "lighter" },
+                    m.base_row,
+                    if m.plate_found { " (plate found)" } else { "" }
+                ));
+            }
+        }
+        if self.texture.is_none() {
+            if let Some(img) = &self.overlay {
+                let ci = egui::ColorImage::from_rgb(
+                    [img.width() as usize, img.height() as usize],
+                    img.as_raw(),
+                );
+                self.texture = Some(ui.ctx().load_texture(
+                    "photo",
+                    ci,
+                    egui::TextureOptions::LINEAR,
+                ));
+            }
+        }
+        if let Some(t) = &self.texture {
+            let size = t.size_vec2();
+            let w = ui.available_width().min(size.x);
+            ui.image((t.id(), egui::vec2(w, w * size.y / size.x)));
+        }
+    }
+}

@@ -1,0 +1,130 @@
+//! Presets: open and save preset files with native dialogs, recent files, the built-in presets.
+
+use std::path::PathBuf;
+
+use eframe::egui;
+
+use super::app::{App, DEMO_PRESET, PAPER_PRESET};
+
+/// State of the view.
+#[derive(Default)]
+pub struct PresetsView {
+    /// The last message (saved, refused, …).
+    pub message: Option<String>,
+}
+
+fn remember(app: &mut App, path: &PathBuf) {
+    app.state.recent.retain(|p| p != path);
+    app.state.recent.insert(0, path.clone());
+    app.state.recent.truncate(10);
+}
+
+/// Opens a preset file.
+pub fn open_file(app: &mut App, path: PathBuf) {
+    match std::fs::read_to_string(&path) {
+        Ok(text) => {
+            remember(app, &path);
+            app.open_preset(text, Some(path));
+        }
+        Err(e) => app.presets.message = Some(format!("{}: {e}", path.display())),
+    }
+}
+
+/// Saves the preset to `path` atomically.
+pub fn save_to(app: &mut App, path: PathBuf) {
+    match crate::fsutil::atomic_write(&path, app.state.preset_text.as_bytes()) {
+        Ok(()) => {
+            app.presets.message = Some(format!("saved {}", path.display()));
+            remember(app, &path);
+            app.state.preset_path = Some(path);
+            app.state.dirty = false;
+        }
+        Err(e) => app.presets.message = Some(format!("{}: {e}", path.display())),
+    }
+}
+
+/// Shows the view.
+pub fn ui(app: &mut App, ui: &mut egui::Ui) {
+    ui.horizontal(|ui| {
+        if ui.button("Open preset…").clicked() {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("TOML", &["toml"])
+                .pick_file()
+            {
+                open_file(app, p);
+            }
+        }
+        let can_save = app.preset_error.is_none();
+        if ui
+            .add_enabled(can_save, egui::Button::new("Save"))
+            .on_disabled_hover_text("fix the flagged value first")
+            .clicked()
+        {
+            match app.state.preset_path.clone() {
+                Some(p) => save_to(app, p),
+                None => {
+                    if let Some(p) = rfd::FileDialog::new()
+                        .add_filter("TOML", &["toml"])
+                        .save_file()
+                    {
+                        save_to(app, p);
+                    }
+                }
+            }
+        }
+        if ui
+            .add_enabled(can_save, egui::Button::new("Save as…"))
+            .clicked()
+        {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("TOML", &["toml"])
+                .save_file()
+            {
+                save_to(app, p);
+            }
+        }
+        if ui
+            .button("Paper preset")
+            .on_hover_text("paper-anthracite.toml: Table 1, the calibrated friction, 0.01 m/s")
+            .clicked()
+        {
+            app.open_preset(PAPER_PRESET.to_string(), None);
+        }
+        if ui
+            .button("Demo preset")
+            .on_hover_text("demo-fast.toml: soft coal, fast lift, a run in seconds")
+            .clicked()
+        {
+            app.open_preset(DEMO_PRESET.to_string(), None);
+        }
+    });
+    if let Some(m) = &app.presets.message {
+        ui.label(m);
+    }
+    ui.heading("Recent files");
+    let recent = app.state.recent.clone();
+    for p in recent {
+        if ui.link(p.display().to_string()).clicked() {
+            open_file(app, p);
+        }
+    }
+    let heading = ui.heading("Preset text");
+    if let Some(e) = &app.preset_error {
+        ui.colored_label(egui::Color32::LIGHT_RED, e.to_string());
+    }
+    let mut text = app.state.preset_text.clone();
+    let resp = egui::ScrollArea::vertical()
+        .show(ui, |ui| {
+            ui.add(
+                egui::TextEdit::multiline(&mut text)
+                    .code_editor()
+                    .desired_width(f32::INFINITY),
+            )
+            .labelled_by(heading.id)
+        })
+        .inner;
+    if resp.changed() {
+        app.set_preset_text(text);
+        app.state.dirty = true;
+    }
+}

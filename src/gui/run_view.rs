@@ -1,0 +1,399 @@
+//! Run: launch a cylinder lift in the background, watch it, scrub the recorded frames.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use eframe::egui;
+
+use super::jobs::Job;
+use super::scene::{self, Camera, ColourBy};
+use crate::experiment::lift::{FrameEvent, LiftOptions, Phase, Progress};
+use crate::experiment::preset::{LoadedPreset, Preset};
+use crate::experiment::recording::{Frame, Header, Recording};
+use crate::experiment::run::{RunResult, run_and_measure_with};
+
+/// What the lift job sends.
+pub enum RunEvent {
+    /// A progress report.
+    Progress(Progress),
+    /// A header or frame of the recording.
+    Frame(FrameEvent),
+    /// The end.
+    Done(Result<RunResult, String>),
+}
+
+/// State of the Run view.
+pub struct RunView {
+    job: Option<Job<RunEvent>>,
+    /// Recording header.
+    pub header: Option<Header>,
+    /// Frames received or loaded.
+    pub frames: Vec<Frame>,
+    /// The frame shown.
+    pub frame: usize,
+    /// Follow the newest frame while running.
+    pub follow: bool,
+    playing: bool,
+    speed: f32,
+    play_clock: f64,
+    camera: Camera,
+    colour: ColourBy,
+    /// The last progress report.
+    pub progress: Option<Progress>,
+    started: Option<Instant>,
+    /// The last result.
+    pub result: Option<Result<RunResult, String>>,
+    /// Where an opened recording came from.
+    pub opened: Option<PathBuf>,
+}
+
+impl Default for RunView {
+    fn default() -> Self {
+        Self {
+            job: None,
+            header: None,
+            frames: Vec::new(),
+            frame: 0,
+            follow: true,
+            playing: false,
+            speed: 1.0,
+            play_clock: 0.0,
+            camera: Camera::default(),
+            colour: ColourBy::Speed,
+            progress: None,
+            started: None,
+            result: None,
+            opened: None,
+        }
+    }
+}
+
+impl RunView {
+    /// Starts a lift of `preset` on a worker thread (one simulation thread, so the UI keeps a core).
+    pub fn start(&mut self, preset: &Preset, ctx: Option<egui::Context>) {
+        self.cancel();
+        self.header = None;
+        self.frames.clear();
+        self.frame = 0;
+        self.follow = true;
+        self.result = None;
+        self.progress = None;
+        self.opened = None;
+        self.started = Some(Instant::now());
+        let loaded = LoadedPreset {
+            preset: preset.clone(),
+            file: "app".into(),
+            dir: PathBuf::from("presets"),
+        };
+        self.job = Some(Job::spawn("repose-lift", ctx, move |jc| {
+            let pool = match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+                Ok(p) => p,
+                Err(e) => {
+                    jc.send(RunEvent::Done(Err(e.to_string())));
+                    return;
+                }
+            };
+            let result = pool.install(|| {
+                let mut sink = |e: FrameEvent| {
+                    jc.send(RunEvent::Frame(e));
+                };
+                let options = LiftOptions {
+                    recording: None,
+                    cancel: Some(&jc.cancel),
+                    frames: Some(&mut sink),
+                };
+                run_and_measure_with(&loaded, None, 1, options, &mut |p| {
+                    jc.send(RunEvent::Progress(p.clone()));
+                })
+            });
+            jc.send(RunEvent::Done(result.map_err(|e| e.to_string())));
+        }));
+    }
+
+    /// Stops the running lift.
+    pub fn cancel(&mut self) {
+        if let Some(j) = &self.job {
+            j.cancel();
+        }
+    }
+
+    /// True while a lift runs.
+    pub fn running(&self) -> bool {
+        self.job.as_ref().is_some_and(Job::running)
+    }
+
+    /// Takes the job's events.
+    pub fn poll(&mut self) {
+        let Some(job) = &self.job else { return };
+        for e in job.drain() {
+            match e {
+                RunEvent::Progress(p) => self.progress = Some(p),
+                RunEvent::Frame(FrameEvent::Header(h)) => self.header = Some(h),
+                RunEvent::Frame(FrameEvent::Frame(f)) => {
+                    self.frames.push(f);
+                    if self.follow {
+                        self.frame = self.frames.len() - 1;
+                    }
+                }
+                RunEvent::Done(r) => self.result = Some(r),
+            }
+        }
+        if !job.running() && self.result.is_some() {
+            self.job = None;
+        }
+    }
+
+    /// Shows the last frame.
+    pub fn select_last_frame(&mut self) {
+        self.frame = self.frames.len().saturating_sub(1);
+    }
+
+    /// Opens a recording file.
+    pub fn open(&mut self, path: PathBuf) -> Result<(), String> {
+        let rec = Recording::read(&path).map_err(|e| e.to_string())?;
+        self.cancel();
+        self.job = None;
+        self.header = Some(rec.header);
+        self.frames = rec.frames;
+        self.select_last_frame();
+        self.follow = false;
+        self.result = None;
+        self.opened = Some(path);
+        Ok(())
+    }
+
+    /// One line for the status bar.
+    pub fn status_line(&self) -> String {
+        match (&self.progress, &self.result) {
+            (_, Some(Ok(r))) => format!(
+                "last run: {:.2}° from {} clumps, {} steps, {:.1} s wall",
+                r.angle_deg, r.clumps, r.steps, r.wall_time_s
+            ),
+            (_, Some(Err(e))) => format!("last run failed: {e}"),
+            (Some(p), None) => {
+                let eta = self.started.map(|s| {
+                    let el = s.elapsed().as_secs_f64();
+                    if p.fraction > 0.01 {
+                        el / p.fraction - el
+                    } else {
+                        f64::NAN
+                    }
+                });
+                format!(
+                    "running: {} at t = {:.2} s, {} clumps, ETA {}",
+                    p.phase.name(),
+                    p.sim_time_s,
+                    p.clumps,
+                    eta.filter(|e| e.is_finite())
+                        .map_or("–".into(), |e| format!("{e:.0} s"))
+                )
+            }
+            (None, None) => "no run yet".into(),
+        }
+    }
+
+    /// Shows the view.
+    pub fn ui(&mut self, ui: &mut egui::Ui, preset: &Preset, ctx: Option<egui::Context>) {
+        ui.horizontal(|ui| {
+            if self.running() {
+                if ui
+                    .button("Cancel")
+                    .on_hover_text("stop the lift; frames so far stay")
+                    .clicked()
+                {
+                    self.cancel();
+                }
+            } else if ui
+                .button("Run lift")
+                .on_hover_text("simulate the bottomless-cylinder lift of the current preset")
+                .clicked()
+            {
+                self.start(preset, ctx);
+            }
+            if ui.button("Open recording…").clicked() {
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter("Repose recording", &["rpr"])
+                    .pick_file()
+                {
+                    if let Err(e) = self.open(path) {
+                        self.result = Some(Err(e));
+                    }
+                }
+            }
+            ui.separator();
+            ui.label("colour by");
+            ui.selectable_value(&mut self.colour, ColourBy::Speed, "speed");
+            ui.selectable_value(&mut self.colour, ColourBy::Clump, "clump");
+        });
+        if let Some(p) = &self.progress {
+            if self.running() {
+                ui.add(egui::ProgressBar::new(p.fraction as f32).text(format!(
+                    "{} · t = {:.2} s simulated · {} clumps ({} off the plate) · rim at {:.3} m",
+                    p.phase.name(),
+                    p.sim_time_s,
+                    p.clumps,
+                    p.removed,
+                    p.rim_z_m
+                )));
+            }
+        }
+        if let Some(Ok(r)) = &self.result {
+            ui.label(format!(
+                "θ = {:.2}° (flanks {}) · {} clumps · {} steps of {:.2e} s · {:.1} s wall",
+                r.angle_deg,
+                r.flanks
+                    .iter()
+                    .map(|f| format!("{:.1}°", f.angle_deg))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                r.clumps,
+                r.steps,
+                r.dt_s,
+                r.wall_time_s
+            ));
+        } else if let Some(Err(e)) = &self.result {
+            ui.colored_label(egui::Color32::LIGHT_RED, e);
+        }
+        self.timeline_ui(ui);
+        let (Some(header), Some(frame)) = (&self.header, self.frames.get(self.frame)) else {
+            ui.label("Run a lift or open a recording to see it here.");
+            return;
+        };
+        let previous = self.frame.checked_sub(1).and_then(|k| self.frames.get(k));
+        scene::show(ui, header, frame, previous, &mut self.camera, self.colour);
+    }
+
+    fn timeline_ui(&mut self, ui: &mut egui::Ui) {
+        let n = self.frames.len();
+        if n == 0 {
+            return;
+        }
+        // Keyboard: space plays/pauses, arrows step, Home/End jump (when no text field has focus).
+        let typing = ui.ctx().memory(|m| m.focused().is_some());
+        if !typing {
+            let (space, left, right, home, end) = ui.input(|i| {
+                (
+                    i.key_pressed(egui::Key::Space),
+                    i.key_pressed(egui::Key::ArrowLeft),
+                    i.key_pressed(egui::Key::ArrowRight),
+                    i.key_pressed(egui::Key::Home),
+                    i.key_pressed(egui::Key::End),
+                )
+            });
+            if home {
+                self.frame = 0;
+                self.follow = false;
+            }
+            if end {
+                self.frame = n - 1;
+            }
+            if space {
+                self.playing = !self.playing;
+            }
+            if left {
+                self.frame = self.frame.saturating_sub(1);
+                self.follow = false;
+            }
+            if right {
+                self.frame = (self.frame + 1).min(n - 1);
+            }
+        }
+        if self.playing {
+            let dt = f64::from(ui.input(|i| i.stable_dt).min(0.1));
+            self.play_clock += dt * f64::from(self.speed);
+            let t_now = self.frames[self.frame].time_s;
+            while self.frame + 1 < n
+                && self.frames[self.frame + 1].time_s <= t_now + self.play_clock
+            {
+                self.frame += 1;
+                self.play_clock = 0.0;
+            }
+            if self.frame + 1 >= n && !self.running() {
+                self.playing = false;
+            }
+            ui.ctx().request_repaint();
+        }
+        ui.horizontal(|ui| {
+            if ui
+                .button(if self.playing { "Pause" } else { "Play" })
+                .on_hover_text("play / pause (space)")
+                .clicked()
+            {
+                self.playing = !self.playing;
+                self.follow = false;
+            }
+            let l = ui.label("speed");
+            egui::ComboBox::from_id_salt("speed")
+                .selected_text(format!("{}×", self.speed))
+                .show_ui(ui, |ui| {
+                    for s in [0.25f32, 0.5, 1.0, 2.0, 4.0, 10.0] {
+                        ui.selectable_value(&mut self.speed, s, format!("{s}×"));
+                    }
+                })
+                .response
+                .labelled_by(l.id);
+            let l = ui.label("frame");
+            let mut k = self.frame;
+            let slider = ui
+                .add(egui::Slider::new(&mut k, 0..=n - 1).text(format!(
+                    "t = {:.3} s",
+                    self.frames[self.frame.min(n - 1)].time_s
+                )))
+                .labelled_by(l.id);
+            if slider.changed() {
+                self.frame = k;
+                self.follow = k + 1 == n;
+            }
+            ui.checkbox(&mut self.follow, "follow newest");
+        });
+        // Phase marks under the slider.
+        let (resp, painter) = ui.allocate_painter(
+            egui::vec2(ui.available_width(), 14.0),
+            egui::Sense::click_and_drag(),
+        );
+        let rect = resp.rect;
+        let t0 = self.frames[0].time_s;
+        let t1 = self.frames[n - 1].time_s.max(t0 + 1e-9);
+        let colours = [
+            egui::Color32::from_rgb(90, 120, 200),
+            egui::Color32::from_rgb(120, 120, 120),
+            egui::Color32::from_rgb(200, 140, 60),
+            egui::Color32::from_rgb(90, 170, 90),
+        ];
+        let x_of = |t: f64| rect.left() + rect.width() * ((t - t0) / (t1 - t0)) as f32;
+        let mut k = 0;
+        while k < n {
+            let phase = self.frames[k].phase;
+            let start = k;
+            while k < n && self.frames[k].phase == phase {
+                k += 1;
+            }
+            let r = egui::Rect::from_min_max(
+                egui::pos2(x_of(self.frames[start].time_s), rect.top()),
+                egui::pos2(x_of(self.frames[k - 1].time_s), rect.bottom()),
+            );
+            painter.rect_filled(r, 0.0, colours[phase as usize % 4]);
+            let name = [Phase::Fill, Phase::Settle, Phase::Lift, Phase::Post]
+                .get(phase as usize)
+                .map_or("?", |p| p.name());
+            painter.text(
+                r.left_center() + egui::vec2(3.0, 0.0),
+                egui::Align2::LEFT_CENTER,
+                name,
+                egui::FontId::proportional(10.0),
+                egui::Color32::WHITE,
+            );
+        }
+        let x = x_of(self.frames[self.frame].time_s);
+        painter.line_segment(
+            [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
+            egui::Stroke::new(2.0, egui::Color32::WHITE),
+        );
+        if let Some(pos) = resp.interact_pointer_pos() {
+            let t =
+                t0 + (t1 - t0) * f64::from(((pos.x - rect.left()) / rect.width()).clamp(0.0, 1.0));
+            self.frame = self.frames.partition_point(|f| f.time_s < t).min(n - 1);
+            self.follow = false;
+        }
+    }
+}

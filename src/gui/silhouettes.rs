@@ -1,0 +1,171 @@
+//! Silhouettes: the +X and +Z silhouettes of the shown frame, the fit band, the fitted lines, the angles.
+
+use eframe::egui;
+
+use super::run_view::RunView;
+use crate::experiment::heap::{measure_recorded_frame, overlay_png};
+use crate::experiment::preset::Preset;
+use crate::imaging::Band;
+
+/// State of the view: the band and the cached pictures.
+pub struct SilhouettesView {
+    /// Band lower edge as a fraction of the heap height.
+    pub low_fraction: f64,
+    /// Band floor above the plate, m (0: none).
+    pub low_m: f64,
+    /// Band upper edge as a fraction of the heap height.
+    pub high_fraction: f64,
+    /// Use the preset's band rule.
+    pub from_preset: bool,
+    cache_key: Option<(usize, usize, [u64; 3], bool)>,
+    textures: Vec<egui::TextureHandle>,
+    /// Angles (view, side, degrees) of the cached measurement, or the error.
+    pub angles: Result<Vec<(String, f64, f64)>, String>,
+}
+
+impl Default for SilhouettesView {
+    fn default() -> Self {
+        Self {
+            low_fraction: 0.1,
+            low_m: 0.0312,
+            high_fraction: 0.85,
+            from_preset: true,
+            cache_key: None,
+            textures: Vec::new(),
+            angles: Ok(Vec::new()),
+        }
+    }
+}
+
+impl SilhouettesView {
+    /// Shows the view.
+    pub fn ui(&mut self, ui: &mut egui::Ui, run: &RunView, preset: &Preset) {
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.from_preset, "band from the preset")
+                .on_hover_text("max(0.1 H, 1.2 d_max) to 0.85 H, see [imaging]");
+            ui.add_enabled_ui(!self.from_preset, |ui| {
+                let l = ui.label("low (fraction of H)");
+                ui.add(
+                    egui::DragValue::new(&mut self.low_fraction)
+                        .range(0.0..=0.9)
+                        .speed(0.005),
+                )
+                .labelled_by(l.id);
+                let l = ui.label("floor (m)");
+                ui.add(
+                    egui::DragValue::new(&mut self.low_m)
+                        .range(0.0..=0.2)
+                        .speed(0.0005),
+                )
+                .labelled_by(l.id);
+                let l = ui.label("high (fraction of H)");
+                ui.add(
+                    egui::DragValue::new(&mut self.high_fraction)
+                        .range(0.05..=1.0)
+                        .speed(0.005),
+                )
+                .labelled_by(l.id);
+            });
+        });
+        if self.high_fraction <= self.low_fraction {
+            self.high_fraction = (self.low_fraction + 0.05).min(1.0);
+        }
+        let (Some(header), Some(frame)) = (&run.header, run.frames.get(run.frame)) else {
+            ui.label("No frame yet: run a lift or open a recording in the Run view.");
+            return;
+        };
+        let key = (
+            run.frame,
+            run.frames.len(),
+            [
+                self.low_fraction.to_bits(),
+                self.low_m.to_bits(),
+                self.high_fraction.to_bits(),
+            ],
+            self.from_preset,
+        );
+        if self.cache_key != Some(key) {
+            self.cache_key = Some(key);
+            let (lo, floor, hi) = (self.low_fraction, self.low_m, self.high_fraction);
+            let manual = move |h: f64| Band {
+                low: (lo * h).max(floor).min(0.95 * hi * h),
+                high: hi * h,
+            };
+            let from_preset = |h: f64| Band {
+                low: preset.band_low_m(h),
+                high: preset.imaging.band_high_fraction * h,
+            };
+            let band: &dyn Fn(f64) -> Band = if self.from_preset {
+                &from_preset
+            } else {
+                &manual
+            };
+            match measure_recorded_frame(frame, header, preset.imaging.pixel_m, band) {
+                Ok(views) => {
+                    self.textures = views
+                        .iter()
+                        .map(|v| {
+                            let img = overlay_png(v);
+                            let ci = egui::ColorImage::from_rgb(
+                                [img.width() as usize, img.height() as usize],
+                                img.as_raw(),
+                            );
+                            ui.ctx().load_texture(
+                                format!("silhouette-{}", v.view.name()),
+                                ci,
+                                egui::TextureOptions::NEAREST,
+                            )
+                        })
+                        .collect();
+                    self.angles = Ok(views
+                        .iter()
+                        .flat_map(|v| {
+                            v.measurement.flanks.iter().map(|f| {
+                                (
+                                    format!("{} {:?}", v.view.name(), f.side).to_lowercase(),
+                                    f.angle_deg,
+                                    f.r2,
+                                )
+                            })
+                        })
+                        .collect());
+                }
+                Err(e) => {
+                    self.textures.clear();
+                    self.angles = Err(e.to_string());
+                }
+            }
+        }
+        match &self.angles {
+            Ok(a) if !a.is_empty() => {
+                let mean = a.iter().map(|x| x.1).sum::<f64>() / a.len() as f64;
+                ui.heading(format!("θ = {mean:.2}° at t = {:.2} s", frame.time_s))
+                    .on_hover_text("θ = atan|k| (Eq. 11), mean of four flanks");
+                egui::Grid::new("angles").striped(true).show(ui, |ui| {
+                    ui.label("flank");
+                    ui.label("θ (°)");
+                    ui.label("R²");
+                    ui.end_row();
+                    for (name, deg, r2) in a {
+                        ui.label(name);
+                        ui.label(format!("{deg:.2}"));
+                        ui.label(format!("{r2:.3}"));
+                        ui.end_row();
+                    }
+                });
+            }
+            Ok(_) => {}
+            Err(e) => {
+                ui.colored_label(egui::Color32::LIGHT_RED, format!("no measurement: {e}"));
+            }
+        }
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            for (t, name) in self.textures.iter().zip(["from +X", "from +Z"]) {
+                ui.label(name);
+                let size = t.size_vec2();
+                let w = ui.available_width().min(size.x * 2.0);
+                ui.image((t.id(), egui::vec2(w, w * size.y / size.x)));
+            }
+        });
+    }
+}

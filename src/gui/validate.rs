@@ -1,0 +1,135 @@
+//! Validate: replicate runs at the current parameters against the measured angles (the paper's section 3).
+
+use eframe::egui;
+use egui_plot::{Line, Plot, Points};
+
+use super::app::AppState;
+use super::jobs::Job;
+use crate::doe::friction::spread;
+use crate::experiment::campaign::run_seed;
+use crate::experiment::preset::{LoadedPreset, Preset};
+use crate::experiment::run::run_and_measure;
+
+/// State of the view.
+#[derive(Default)]
+pub struct ValidateView {
+    job: Option<Job<Result<f64, String>>>,
+    /// Simulated replicate angles.
+    pub simulated: Vec<f64>,
+    /// The last failure.
+    pub error: Option<String>,
+}
+
+impl ValidateView {
+    /// Takes replicate results.
+    pub fn poll(&mut self) {
+        if let Some(job) = &self.job {
+            for r in job.drain() {
+                match r {
+                    Ok(a) => self.simulated.push(a),
+                    Err(e) => self.error = Some(e),
+                }
+            }
+            if !job.running() {
+                self.job = None;
+            }
+        }
+    }
+
+    /// Shows the view.
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        state: &mut AppState,
+        preset: &Preset,
+        ctx: Option<egui::Context>,
+    ) {
+        ui.horizontal(|ui| {
+            let l = ui.label("measured angles (°)");
+            ui.add(egui::TextEdit::singleline(&mut state.measured_angles).desired_width(200.0))
+                .labelled_by(l.id);
+            let l = ui.label("replicates");
+            ui.add(egui::DragValue::new(&mut state.replicates).range(1..=20))
+                .labelled_by(l.id);
+            let running = self.job.as_ref().is_some_and(Job::running);
+            if ui
+                .add_enabled(!running, egui::Button::new("Run replicates"))
+                .clicked()
+            {
+                self.simulated.clear();
+                self.error = None;
+                let loaded = LoadedPreset {
+                    preset: preset.clone(),
+                    file: "app".into(),
+                    dir: "presets".into(),
+                };
+                let n = state.replicates;
+                self.job = Some(Job::spawn("repose-validate", ctx, move |jc| {
+                    for k in 1..=n {
+                        if jc.cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                            return;
+                        }
+                        let mut p = loaded.clone();
+                        p.preset.numerics.seed = run_seed(loaded.preset.numerics.seed, 0, k);
+                        let r = run_and_measure(&p, None, 1, Some(&jc.cancel), &mut |_| {})
+                            .map(|r| r.angle_deg)
+                            .map_err(|e| e.to_string());
+                        jc.send(r);
+                    }
+                }));
+            }
+            if running {
+                ui.spinner();
+                ui.label(format!(
+                    "{} of {} done",
+                    self.simulated.len(),
+                    state.replicates
+                ));
+            }
+        });
+        if let Some(e) = &self.error {
+            ui.colored_label(egui::Color32::LIGHT_RED, e);
+        }
+        let measured: Vec<f64> = state
+            .measured_angles
+            .split(',')
+            .filter_map(|s| s.trim().parse().ok())
+            .collect();
+        let (m, s) = (spread(&measured).ok(), spread(&self.simulated).ok());
+        if let Some(m) = &m {
+            ui.label(format!(
+                "measured {:.2} ± {:.2}° (population SD, as the paper)",
+                m.mean, m.std_population
+            ));
+        }
+        if let Some(s) = &s {
+            ui.label(format!(
+                "simulated {:.2} ± {:.2}°",
+                s.mean, s.std_population
+            ));
+        }
+        if let (Some(m), Some(s)) = (&m, &s) {
+            ui.heading(format!(
+                "relative error {:.2} %",
+                100.0 * (s.mean - m.mean).abs() / m.mean
+            ));
+        }
+        Plot::new("validate").height(220.0).show(ui, |p| {
+            let pts = |v: &[f64], x: f64| v.iter().map(|a| [x, *a]).collect::<Vec<_>>();
+            p.points(Points::new("measured", pts(&measured, 1.0)).radius(5.0));
+            p.points(Points::new("simulated", pts(&self.simulated, 2.0)).radius(5.0));
+            if let Some(m) = &m {
+                p.line(Line::new(
+                    "measured mean",
+                    vec![[0.7, m.mean], [1.3, m.mean]],
+                ));
+            }
+            if let Some(s) = &s {
+                p.line(Line::new(
+                    "simulated mean",
+                    vec![[1.7, s.mean], [2.3, s.mean]],
+                ));
+            }
+        });
+    }
+}

@@ -1,0 +1,187 @@
+//! The app driven as a person would (egui_kittest, no renderer, no display).
+#![cfg(feature = "gui")]
+
+use std::time::{Duration, Instant};
+
+use eframe::egui;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use repose::gui::{App, View};
+
+fn harness() -> Harness<'static, App> {
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .build_ui_state(|ui, app: &mut App| app.ui(ui), App::default())
+}
+
+fn open(h: &mut Harness<'static, App>, view: &str) {
+    h.get_by_label(view).click();
+    h.run();
+}
+
+#[test]
+fn editing_a_parameter_changes_the_preset_and_flags_bad_values() {
+    let mut h = harness();
+    h.get_by_label("μr_cc (A)").set_value_accesskit(0.03);
+    h.run();
+    assert_eq!(
+        h.state().preset.interactions.coal_coal.rolling_friction,
+        0.03
+    );
+    assert!(h.state().state.dirty, "an edit marks the preset unsaved");
+    assert!(
+        h.state()
+            .state
+            .preset_text
+            .contains("rolling_friction = 0.03")
+    );
+    h.get_by_label("ν_coal").set_value_accesskit(0.6);
+    h.run();
+    let err = h
+        .state()
+        .preset_error
+        .as_ref()
+        .map(ToString::to_string)
+        .unwrap_or_default();
+    assert!(
+        err.contains("materials.coal.poisson") && err.contains("0.5"),
+        "{err}"
+    );
+    // The refusal is shown in place, next to the field.
+    assert!(
+        h.query_all_by_label_contains("materials.coal.poisson = 0.6")
+            .next()
+            .is_some()
+    );
+}
+
+#[test]
+fn unsaved_edits_are_not_discarded_without_asking() {
+    let mut h = harness();
+    h.get_by_label("μr_cc (A)").set_value_accesskit(0.02);
+    h.run();
+    open(&mut h, "Presets");
+    h.get_by_label("Demo preset").click();
+    h.run();
+    assert!(
+        h.query_by_label("Discard edits").is_some(),
+        "the app asks first"
+    );
+    assert_eq!(
+        h.state().preset.interactions.coal_coal.rolling_friction,
+        0.02
+    );
+    h.get_by_label("Keep editing").click();
+    h.run();
+    assert_eq!(
+        h.state().preset.interactions.coal_coal.rolling_friction,
+        0.02
+    );
+    h.get_by_label("Demo preset").click();
+    h.run();
+    h.get_by_label("Discard edits").click();
+    h.run();
+    assert_eq!(
+        h.state().preset.materials.coal.shear_modulus_pa,
+        2e6,
+        "the demo preset is loaded"
+    );
+}
+
+#[test]
+fn a_tiny_run_shows_progress_a_result_and_scrubs() {
+    let mut h = harness();
+    open(&mut h, "Presets");
+    h.get_by_label("Demo preset").click();
+    h.run();
+    open(&mut h, "Parameters");
+    h.get_by_label("N clumps").set_value_accesskit(12.0);
+    h.get_by_label("H_cyl").set_value_accesskit(0.2);
+    h.run();
+    assert_eq!(h.state().preset.particles.count, 12);
+    open(&mut h, "Run");
+    h.get_by_label("Run lift").click();
+    h.run_steps(2);
+    let start = Instant::now();
+    let mut saw_progress = false;
+    while h.state().run.result.is_none() {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "the tiny run did not finish"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+        h.step();
+        saw_progress |= h.state().run.progress.is_some();
+    }
+    h.run_steps(3);
+    assert!(saw_progress, "progress is shown while it runs");
+    let result = h.state().run.result.clone().unwrap().unwrap();
+    assert_eq!(result.clumps + result.removed, 12);
+    assert!(
+        h.query_all_by_label_contains("θ = ").next().is_some(),
+        "the angle is shown"
+    );
+    let n = h.state().run.frames.len();
+    assert!(n > 10);
+    assert_eq!(h.state().run.frame, n - 1, "follows the newest frame");
+    h.key_press(egui::Key::Home);
+    h.run();
+    assert_eq!(h.state().run.frame, 0, "Home goes to the first frame");
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    assert_eq!(h.state().run.frame, 1, "the right arrow steps one frame");
+    // The Silhouettes view measures the frame shown.
+    h.key_press(egui::Key::End);
+    h.run();
+    assert_eq!(h.state().run.frame, n - 1);
+    open(&mut h, "Silhouettes");
+    assert!(
+        h.state()
+            .silhouettes
+            .angles
+            .as_ref()
+            .is_ok_and(|a| a.len() == 4),
+        "{:?}",
+        h.state().silhouettes.angles
+    );
+}
+
+#[test]
+fn design_levels_edit_and_the_table_3_analysis_reads_in_the_tables() {
+    let mut h = harness();
+    open(&mut h, "Design");
+    // The paper's Table 3 is loaded by default: the regression table shows Eq. 12 as recomputed.
+    assert!(
+        h.query_by_label("119.5000").is_some(),
+        "A coefficient in the table"
+    );
+    assert!(
+        h.query_by_label("24.8492").is_some(),
+        "intercept in the table"
+    );
+    assert!(
+        h.query_all_by_label_contains("A = 0.0479").next().is_some(),
+        "inverse solve with B = 0.03"
+    );
+    let node = h.get_all_by_label("levels").next().unwrap();
+    node.focus();
+    node.type_text(", 0.07");
+    h.run();
+    assert_eq!(
+        h.state().design.design.as_ref().unwrap().factors[0].levels,
+        vec![0.01, 0.03, 0.05, 0.07]
+    );
+    assert!(
+        h.state().state.design_text.contains("0.07"),
+        "the edit reaches the design file text"
+    );
+}
+
+#[test]
+fn every_view_opens() {
+    let mut h = harness();
+    for v in View::ALL {
+        open(&mut h, v.label());
+        assert_eq!(h.state().state.view, v);
+    }
+}
