@@ -210,14 +210,9 @@ impl App {
             last_frame: None,
         };
         if app.launch.screenshot_dir.is_some() {
-            // A short demo run gives the Run and Silhouettes views something to show.
+            // The demo preset's lift (seconds) gives the Run and Silhouettes views something to show.
             app.replace_preset(PAPER_PRESET.to_string(), None);
-            let demo = Preset::parse(
-                DEMO_PRESET,
-                "demo-fast.toml",
-                &["particles.count=120".into()],
-            )
-            .ok();
+            let demo = Preset::parse(DEMO_PRESET, "demo-fast.toml", &[]).ok();
             if let Some(demo) = demo {
                 app.run.start(&demo, app.ctx.clone());
             }
