@@ -5,6 +5,7 @@
 pub mod bodies;
 pub mod clump;
 pub mod contact;
+pub mod health;
 pub mod integrate;
 pub mod material;
 pub mod mixing;

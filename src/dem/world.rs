@@ -114,6 +114,9 @@ pub struct World {
     pub last_pair_contacts: usize,
     /// Sphere–wall contacts in the last force evaluation.
     pub last_wall_contacts: usize,
+    /// Largest sphere–sphere overlap of the last evaluation as a fraction of the smaller radius, and the
+    /// index of its pair in [`World::neighbor_pair_list`] (`usize::MAX` when no pair touches).
+    pub worst_pair_overlap: (f64, usize),
     /// Phase timings.
     pub times: PhaseTimes,
     neighbors: NeighborList,
@@ -144,6 +147,7 @@ impl World {
             removed_bodies: 0,
             last_pair_contacts: 0,
             last_wall_contacts: 0,
+            worst_pair_overlap: (0.0, usize::MAX),
             times: PhaseTimes::default(),
             wall_history: Vec::new(),
             wall_mask: Vec::new(),
@@ -190,6 +194,11 @@ impl World {
     /// Number of neighbour-list builds so far.
     pub fn neighbor_builds(&self) -> u64 {
         self.neighbors.builds
+    }
+
+    /// The candidate pairs of the Verlet list (i < j).
+    pub fn neighbor_pair_list(&self) -> &[[u32; 2]] {
+        &self.neighbors.pairs
     }
 
     /// Number of candidate pairs in the Verlet list.
@@ -377,14 +386,17 @@ impl World {
         let dense = &self.dense;
         let bodies = &self.bodies;
         let spheres = &self.spheres;
-        self.last_pair_contacts = self
+        // Each pair yields (contacts, worst overlap fraction, pair index); max with an index tie-break is
+        // independent of how rayon splits the work.
+        let (contacts, worst) = self
             .neighbors
             .pairs
             .par_iter()
             .zip(self.neighbors.history.par_iter_mut())
             .zip(self.pair_out.par_iter_mut())
+            .enumerate()
             .with_min_len(1024)
-            .map(|((pair, history), out)| {
+            .map(|(k, ((pair, history), out))| {
                 let (i, j) = (pair[0] as usize, pair[1] as usize);
                 let a = Self::side(bodies, spheres, i);
                 let b = Self::side(bodies, spheres, j);
@@ -392,17 +404,23 @@ impl World {
                     Some(mut scratch) => {
                         let p = &dense
                             [spheres.material[i] as usize * n_mat + spheres.material[j] as usize];
+                        let frac = scratch.delta_n_m / a.radius_m.min(b.radius_m);
                         *out = model.evaluate(p, &mut scratch, history, dt);
-                        1usize
+                        (1usize, (frac, k))
                     }
                     None => {
                         *history = ContactHistory::default();
                         *out = PairForces::default();
-                        0
+                        (0, (0.0, usize::MAX))
                     }
                 }
             })
-            .sum();
+            .reduce(
+                || (0, (0.0, usize::MAX)),
+                |a, b| (a.0 + b.0, worse(a.1, b.1)),
+            );
+        self.last_pair_contacts = contacts;
+        self.worst_pair_overlap = worst;
         let t1 = Instant::now();
         self.times.pairs += t1 - t0;
 
@@ -553,6 +571,15 @@ impl World {
                     *w = Bodies::omega_from(quat[b], inv_inertia[b], *l);
                 }
             });
+    }
+}
+
+/// The larger overlap fraction; equal fractions go to the lower pair index (deterministic reductions).
+fn worse(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
+    if a.0 > b.0 || (a.0 == b.0 && a.1 <= b.1) {
+        a
+    } else {
+        b
     }
 }
 

@@ -327,6 +327,7 @@ fn simulate(
     let mut lift_start_z = 0.0;
     let mut next_frame = 0.0;
     let mut ke_per_clump = 0.0;
+    let mut known_removed = Vec::new();
 
     loop {
         let t = world.time_s;
@@ -378,12 +379,35 @@ fn simulate(
             next_insert += insert_interval;
         }
 
+        let removed_before = world.removed_bodies;
         world.step();
+        if world.removed_bodies > removed_before {
+            tunnelled(
+                world,
+                &mut known_removed,
+                0.5 * p.plate.size_m,
+                p.numerics.dt_fraction_of_rayleigh,
+            )?;
+        }
+        if world.worst_pair_overlap.0 > p.numerics.max_overlap_fraction {
+            crate::dem::health::check(
+                world,
+                p.numerics.dt_fraction_of_rayleigh,
+                p.numerics.max_overlap_fraction,
+            )
+            .map_err(|e| RunError::Failed(e.to_string()))?;
+        }
 
         if world.steps % CHECK_EVERY == 0 {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 return Err(RunError::Cancelled);
             }
+            crate::dem::health::check(
+                world,
+                p.numerics.dt_fraction_of_rayleigh,
+                p.numerics.max_overlap_fraction,
+            )
+            .map_err(|e| RunError::Failed(e.to_string()))?;
             let active = world.bodies.active.iter().filter(|a| **a).count().max(1);
             ke_per_clump = world.bodies.kinetic_energy() / active as f64;
             if !ke_per_clump.is_finite() {
@@ -464,6 +488,34 @@ fn simulate(
             next_frame += p.numerics.record_interval_s;
         }
     }
+}
+
+/// A clump removed below the plate while its centre is well inside the plate's outline went through the
+/// plate (a step longer than the contact can resolve), not off its edge: that is a failed run.
+fn tunnelled(
+    world: &World,
+    known: &mut Vec<usize>,
+    half_plate_m: f64,
+    dt_fraction: f64,
+) -> Result<(), RunError> {
+    for b in 0..world.bodies.len() {
+        if world.bodies.active[b] || known.contains(&b) {
+            continue;
+        }
+        known.push(b);
+        let p = world.bodies.pos[b];
+        if p.x.abs() < 0.9 * half_plate_m && p.y.abs() < 0.9 * half_plate_m {
+            return Err(RunError::Failed(format!(
+                "clump {b} passed through the plate at ({:.3}, {:.3}) m, t = {:.4} s (step {}): the time step is too long for its speed; try numerics.dt_fraction_of_rayleigh = {:.3} or slower clumps",
+                p.x,
+                p.y,
+                world.time_s,
+                world.steps,
+                0.5 * dt_fraction
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn cylinder_base_z(world: &World, cylinder: usize) -> f64 {

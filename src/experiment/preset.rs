@@ -169,6 +169,14 @@ pub struct Numerics {
     /// Simulated time between recorded frames, s.
     #[serde(default = "default_record_interval")]
     pub record_interval_s: f64,
+    /// The health monitor stops a run when two spheres overlap by more than this fraction of the smaller
+    /// radius (a diverging run, or a time step too long for the impacts).
+    #[serde(default = "default_max_overlap")]
+    pub max_overlap_fraction: f64,
+}
+
+fn default_max_overlap() -> f64 {
+    0.2
 }
 
 fn default_skin() -> f64 {
@@ -481,6 +489,12 @@ impl Preset {
             n.skin_m,
             "> 0 and <= particles.size_min_m",
             n.skin_m > 0.0 && n.skin_m <= p.size_min_m,
+        )?;
+        check(
+            "numerics.max_overlap_fraction",
+            n.max_overlap_fraction,
+            "0 < f <= 1",
+            n.max_overlap_fraction > 0.0 && n.max_overlap_fraction <= 1.0,
         )?;
         check(
             "numerics.record_interval_s",
