@@ -13,6 +13,9 @@ pub struct GuiArgs {
     /// Simulate the paper preset in the background for this many seconds, print the app's frame rate, exit.
     #[arg(long, value_name = "SECONDS")]
     fps_seconds: Option<f64>,
+    /// With --fps-seconds: turn the camera every frame, so every frame redraws the scene.
+    #[arg(long)]
+    fps_orbit: bool,
 }
 
 /// Runs the app.
@@ -21,6 +24,7 @@ pub fn run(a: GuiArgs) -> anyhow::Result<i32> {
     let options = repose::gui::LaunchOptions {
         screenshot_dir: a.screenshot,
         fps_seconds: a.fps_seconds,
+        fps_orbit: a.fps_orbit,
     };
     match repose::gui::run_app(options) {
         Ok(()) => Ok(0),

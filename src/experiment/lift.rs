@@ -328,6 +328,7 @@ fn simulate(
     let mut next_frame = 0.0;
     let mut ke_per_clump = 0.0;
     let mut known_removed = Vec::new();
+    let mut post_energy: Option<f64> = None;
 
     loop {
         let t = world.time_s;
@@ -417,6 +418,21 @@ fn simulate(
                 )));
             }
             let t = world.time_s;
+            if phase == Phase::Post {
+                // Without the cylinder nothing does work on the heap: kinetic plus potential energy can only
+                // fall (contacts dissipate). Growth beyond 1 % of the heap's potential energy is a blow-up.
+                let energy = mechanical_energy(world);
+                let floor = *post_energy.get_or_insert(energy);
+                let scale = potential_energy(world).abs().max(1e-9);
+                if energy > floor + 0.01 * scale {
+                    return Err(RunError::Failed(format!(
+                        "the heap's energy grew from {floor:.4e} J to {energy:.4e} J after the cylinder left (t = {t:.4} s, step {}): the integration is unstable; try numerics.dt_fraction_of_rayleigh = {:.3}",
+                        world.steps,
+                        0.5 * p.numerics.dt_fraction_of_rayleigh
+                    )));
+                }
+                post_energy = Some(floor.min(energy));
+            }
             let at_rest = ke_per_clump < p.stop.rest_ke_per_clump_j;
             let next = match phase {
                 Phase::Fill if fill_done(world, made) => Some(Phase::Settle),
@@ -516,6 +532,20 @@ fn tunnelled(
         }
     }
     Ok(())
+}
+
+/// Σ m g z of the active bodies above the plate, J.
+fn potential_energy(world: &World) -> f64 {
+    let g = -world.config.gravity_m_s2.z;
+    (0..world.bodies.len())
+        .filter(|&b| world.bodies.active[b])
+        .map(|b| world.bodies.mass_kg[b] * g * world.bodies.pos[b].z)
+        .sum()
+}
+
+/// Kinetic plus potential energy of the active bodies, J.
+fn mechanical_energy(world: &World) -> f64 {
+    world.bodies.kinetic_energy() + potential_energy(world)
 }
 
 fn cylinder_base_z(world: &World, cylinder: usize) -> f64 {

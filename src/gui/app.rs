@@ -389,6 +389,10 @@ impl App {
         };
         let ctx = ui.ctx().clone();
         if let Some(seconds) = self.launch.fps_seconds {
+            // The worst case: the camera turns every frame, so the scene is redrawn every frame.
+            if self.launch.fps_orbit {
+                self.run.orbit(0.01);
+            }
             if script.started.elapsed().as_secs_f64() >= seconds {
                 let n = self.frame_times.len();
                 let fps = self.frame_rate();

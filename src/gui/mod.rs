@@ -23,6 +23,8 @@ pub struct LaunchOptions {
     pub screenshot_dir: Option<PathBuf>,
     /// Simulate the paper preset in the background for this many seconds, print the frame rate, then exit.
     pub fps_seconds: Option<f64>,
+    /// During the frame-rate measurement, turn the camera every frame (the worst case).
+    pub fps_orbit: bool,
 }
 
 /// Errors of the desktop app.

@@ -6,7 +6,7 @@ use std::time::Instant;
 use eframe::egui;
 
 use super::jobs::Job;
-use super::scene::{self, Camera, ColourBy};
+use super::scene::{self, Camera, ColourBy, SceneCache};
 use crate::experiment::lift::{FrameEvent, LiftOptions, Phase, Progress};
 use crate::experiment::preset::{LoadedPreset, Preset};
 use crate::experiment::recording::{Frame, Header, Recording};
@@ -45,6 +45,7 @@ pub struct RunView {
     pub result: Option<Result<RunResult, String>>,
     /// Where an opened recording came from.
     pub opened: Option<PathBuf>,
+    scene_cache: SceneCache,
 }
 
 impl Default for RunView {
@@ -64,6 +65,7 @@ impl Default for RunView {
             started: None,
             result: None,
             opened: None,
+            scene_cache: SceneCache::default(),
         }
     }
 }
@@ -108,6 +110,11 @@ impl RunView {
             });
             jc.send(RunEvent::Done(result.map_err(|e| e.to_string())));
         }));
+    }
+
+    /// Turns the camera by `angle_rad`.
+    pub fn orbit(&mut self, angle_rad: f32) {
+        self.camera.yaw += angle_rad;
     }
 
     /// Stops the running lift.
@@ -260,7 +267,15 @@ impl RunView {
             return;
         };
         let previous = self.frame.checked_sub(1).and_then(|k| self.frames.get(k));
-        scene::show(ui, header, frame, previous, &mut self.camera, self.colour);
+        scene::show(
+            ui,
+            header,
+            frame,
+            previous,
+            &mut self.camera,
+            self.colour,
+            &mut self.scene_cache,
+        );
     }
 
     fn timeline_ui(&mut self, ui: &mut egui::Ui) {

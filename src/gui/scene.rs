@@ -1,5 +1,8 @@
-//! A small orthographic 3D view of a recorded frame: spheres as shaded discs drawn back to front, the
-//! plate and the cylinder as outlines. Drag to orbit, scroll to zoom.
+//! A small orthographic 3D view of a recorded frame: shaded spheres, the plate and the cylinder outlines.
+//! Drag to orbit, scroll to zoom.
+//!
+//! The spheres are rasterised on the CPU into one texture, and only when the frame, the camera or the size
+//! changes: thousands of anti-aliased circles are too slow to tessellate every frame on a software GL.
 
 use eframe::egui::{self, Color32, Pos2, Stroke, Vec2};
 use glam::Vec3;
@@ -7,7 +10,7 @@ use glam::Vec3;
 use crate::experiment::recording::{Frame, Header};
 
 /// How spheres are coloured.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ColourBy {
     /// Speed of the clump between this frame and the previous one.
     Speed,
@@ -22,7 +25,7 @@ pub struct Camera {
     pub yaw: f32,
     /// Elevation, rad.
     pub pitch: f32,
-    /// Pixels per metre relative to fitting the plate.
+    /// Magnification relative to fitting the plate.
     pub zoom: f32,
 }
 
@@ -47,6 +50,13 @@ impl Camera {
     }
 }
 
+/// The rasterised spheres of the last drawn frame.
+#[derive(Default)]
+pub struct SceneCache {
+    key: Option<(u64, [u32; 3], ColourBy, [u32; 2])>,
+    texture: Option<egui::TextureHandle>,
+}
+
 fn clump_colour(k: usize) -> Color32 {
     let h = (k as u32).wrapping_mul(2_654_435_761);
     Color32::from_rgb(
@@ -65,6 +75,21 @@ fn speed_colour(v: f32, v_max: f32) -> Color32 {
     )
 }
 
+/// Where world points land on the screen.
+struct Projection {
+    right: Vec3,
+    up: Vec3,
+    forward: Vec3,
+    centre: Pos2,
+    scale: f32,
+}
+
+impl Projection {
+    fn at(&self, p: Vec3) -> Pos2 {
+        self.centre + Vec2::new(p.dot(self.right), -p.dot(self.up)) * self.scale
+    }
+}
+
 /// Draws `frame` (with `previous` for speeds) and handles orbit and zoom.
 pub fn show(
     ui: &mut egui::Ui,
@@ -73,6 +98,7 @@ pub fn show(
     previous: Option<&Frame>,
     camera: &mut Camera,
     colour: ColourBy,
+    cache: &mut SceneCache,
 ) {
     let size = ui.available_size().max(Vec2::new(200.0, 200.0));
     let (resp, painter) = ui.allocate_painter(size, egui::Sense::drag());
@@ -88,10 +114,16 @@ pub fn show(
     let rect = resp.rect;
     painter.rect_filled(rect, 0.0, Color32::from_gray(22));
     let (right, up, forward) = camera.basis();
-    let scale = camera.zoom * rect.width().min(rect.height()) / header.plate_size_m as f32;
-    let centre = rect.center() + Vec2::new(0.0, 0.25 * rect.height());
-    let project = |p: Vec3| -> Pos2 { centre + Vec2::new(p.dot(right), -p.dot(up)) * scale };
-    // Plate outline.
+    let proj = Projection {
+        right,
+        up,
+        forward,
+        centre: rect.center() + Vec2::new(0.0, 0.25 * rect.height()),
+        scale: camera.zoom * rect.width().min(rect.height()) / header.plate_size_m as f32,
+    };
+    let line = |a: Vec3, b: Vec3, c: Color32| {
+        painter.line_segment([proj.at(a), proj.at(b)], Stroke::new(1.0, c))
+    };
     let h = 0.5 * header.plate_size_m as f32;
     let corners = [
         Vec3::new(-h, -h, 0.0),
@@ -100,46 +132,75 @@ pub fn show(
         Vec3::new(-h, h, 0.0),
     ];
     for k in 0..4 {
-        painter.line_segment(
-            [project(corners[k]), project(corners[(k + 1) % 4])],
-            Stroke::new(1.0, Color32::from_gray(110)),
-        );
+        line(corners[k], corners[(k + 1) % 4], Color32::from_gray(110));
     }
-    // Cylinder: two rims and four generators.
-    let cyl = if frame.cylinder_present {
-        Some(frame.cylinder_base_z_m as f32)
-    } else {
-        None
-    };
-    let r = header.cylinder_radius_m as f32;
-    let hgt = header.cylinder_height_m as f32;
-    if let Some(z0) = cyl {
+    let key = (
+        frame.time_s.to_bits(),
+        [
+            camera.yaw.to_bits(),
+            camera.pitch.to_bits(),
+            camera.zoom.to_bits(),
+        ],
+        colour,
+        [rect.width() as u32, rect.height() as u32],
+    );
+    if cache.key != Some(key) {
+        let image = rasterise(header, frame, previous, colour, rect, &proj);
+        cache.texture = Some(
+            ui.ctx()
+                .load_texture("scene", image, egui::TextureOptions::LINEAR),
+        );
+        cache.key = Some(key);
+    }
+    if let Some(t) = &cache.texture {
+        let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+        painter.image(t.id(), rect, uv, Color32::WHITE);
+    }
+    if frame.cylinder_present {
+        let (z0, r, hgt) = (
+            frame.cylinder_base_z_m as f32,
+            header.cylinder_radius_m as f32,
+            header.cylinder_height_m as f32,
+        );
+        let tube = Color32::from_rgba_unmultiplied(120, 160, 200, 170);
         for z in [z0, z0 + hgt] {
             let pts: Vec<Pos2> = (0..=48)
                 .map(|k| {
                     let a = k as f32 / 48.0 * std::f32::consts::TAU;
-                    project(Vec3::new(r * a.cos(), r * a.sin(), z))
+                    proj.at(Vec3::new(r * a.cos(), r * a.sin(), z))
                 })
                 .collect();
-            painter.add(egui::Shape::line(
-                pts,
-                Stroke::new(1.0, Color32::from_rgb(120, 160, 200)),
-            ));
+            painter.add(egui::Shape::line(pts, Stroke::new(1.0, tube)));
         }
         for k in 0..4 {
             let a = k as f32 * std::f32::consts::FRAC_PI_2 + camera.yaw;
             let (x, y) = (r * a.cos(), r * a.sin());
-            painter.line_segment(
-                [
-                    project(Vec3::new(x, y, z0)),
-                    project(Vec3::new(x, y, z0 + hgt)),
-                ],
-                Stroke::new(1.0, Color32::from_rgb(120, 160, 200)),
-            );
+            line(Vec3::new(x, y, z0), Vec3::new(x, y, z0 + hgt), tube);
         }
     }
-    // Spheres, back to front.
-    let mut discs: Vec<(f32, Pos2, f32, Color32)> = Vec::new();
+    painter.text(
+        rect.left_top() + Vec2::new(8.0, 8.0),
+        egui::Align2::LEFT_TOP,
+        "drag: orbit · scroll: zoom",
+        egui::FontId::proportional(12.0),
+        Color32::GRAY,
+    );
+}
+
+/// Paints shaded discs back to front into an image the size of `rect` (transparent elsewhere).
+fn rasterise(
+    header: &Header,
+    frame: &Frame,
+    previous: Option<&Frame>,
+    colour: ColourBy,
+    rect: egui::Rect,
+    proj: &Projection,
+) -> egui::ColorImage {
+    let (w, h) = (
+        rect.width().max(1.0) as usize,
+        rect.height().max(1.0) as usize,
+    );
+    let mut pixels = vec![Color32::TRANSPARENT; w * h];
     let mut v_max = 0.05f32;
     let speeds: Vec<f32> = frame
         .bodies
@@ -157,6 +218,7 @@ pub fn show(
             v
         })
         .collect();
+    let mut discs: Vec<(f32, Pos2, f32, Color32)> = Vec::new();
     for (k, b) in frame.bodies.iter().enumerate().filter(|(_, b)| b.active) {
         let base = match colour {
             ColourBy::Clump => clump_colour(k),
@@ -165,20 +227,46 @@ pub fn show(
         if let Some(t) = header.templates.get(b.template as usize) {
             for (offset, radius) in &t.spheres {
                 let p = b.pos + b.quat * (*offset * b.scale);
-                discs.push((p.dot(forward), project(p), radius * b.scale * scale, base));
+                discs.push((
+                    p.dot(proj.forward),
+                    proj.at(p),
+                    radius * b.scale * proj.scale,
+                    base,
+                ));
             }
         }
     }
     discs.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for (_, p, r, c) in discs {
-        painter.circle_filled(p, r, c);
-        painter.circle_stroke(p, r, Stroke::new(0.5, Color32::from_black_alpha(120)));
+    for (_, c, r, base) in discs {
+        let (cx, cy) = (c.x - rect.left(), c.y - rect.top());
+        let (x0, x1) = (
+            (cx - r).floor().max(0.0) as usize,
+            ((cx + r).ceil().max(0.0) as usize).min(w),
+        );
+        let (y0, y1) = (
+            (cy - r).floor().max(0.0) as usize,
+            ((cy + r).ceil().max(0.0) as usize).min(h),
+        );
+        for y in y0..y1 {
+            let dy = (y as f32 + 0.5 - cy) / r;
+            for x in x0..x1 {
+                let dx = (x as f32 + 0.5 - cx) / r;
+                let d2 = dx * dx + dy * dy;
+                if d2 < 1.0 {
+                    // Lambert shading, light from the upper left of the viewer.
+                    let nz = (1.0 - d2).sqrt();
+                    let light =
+                        (0.35 + 0.65 * (0.55 * nz - 0.45 * dx - 0.5 * dy).max(0.0)).min(1.0);
+                    let shade = |c: u8| (f32::from(c) * light) as u8;
+                    pixels[y * w + x] =
+                        Color32::from_rgb(shade(base.r()), shade(base.g()), shade(base.b()));
+                }
+            }
+        }
     }
-    painter.text(
-        rect.left_top() + Vec2::new(8.0, 8.0),
-        egui::Align2::LEFT_TOP,
-        "drag: orbit · scroll: zoom",
-        egui::FontId::proportional(12.0),
-        Color32::GRAY,
-    );
+    egui::ColorImage {
+        size: [w, h],
+        pixels,
+        source_size: egui::vec2(w as f32, h as f32),
+    }
 }
