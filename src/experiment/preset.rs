@@ -650,7 +650,7 @@ fn apply_override(table: &mut toml::Table, set: &str) -> Result<(), PresetError>
         (o, p) if o.type_str() == p.type_str() => p,
         (o, p) => {
             return Err(bad(&format!(
-                "'{key}' takes a {}, got a {}",
+                "'{key}' takes a value of type {}, got {}",
                 o.type_str(),
                 p.type_str()
             )));
@@ -804,7 +804,10 @@ seed = 1
             "{e}"
         );
         let e = Preset::parse(MINIMAL, "t.toml", &["particles.template=3".into()]).unwrap_err();
-        assert!(e.to_string().contains("takes a string"), "{e}");
+        assert!(
+            e.to_string().contains("takes a value of type string"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -52,35 +52,41 @@ pub struct PhotoMeasurement {
 /// Reads an image with size limits checked before decoding.
 pub fn load_gray(path: &Path) -> Result<GrayImage, ImagingError> {
     let file = path.display().to_string();
-    let unreadable = |message: String| ImagingError::Unreadable {
+    let bytes = std::fs::read(path).map_err(|e| ImagingError::Unreadable {
         file: file.clone(),
+        message: e.to_string(),
+    })?;
+    decode_gray(&bytes, &file)
+}
+
+/// Decodes image bytes (PNG, JPEG, …) to grey; the size in the header is checked before any pixel is
+/// decoded, and the decoder's allocations are capped, so hostile files cost bounded memory.
+pub fn decode_gray(bytes: &[u8], file: &str) -> Result<GrayImage, ImagingError> {
+    let unreadable = |message: String| ImagingError::Unreadable {
+        file: file.to_string(),
         message,
     };
-    let reader = ImageReader::open(path)
-        .map_err(|e| unreadable(e.to_string()))?
-        .with_guessed_format()
-        .map_err(|e| unreadable(e.to_string()))?;
-    let mut reader = reader;
-    let (w, h) = reader
+    let reader = || {
+        ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| unreadable(e.to_string()))
+    };
+    let (w, h) = reader()?
         .into_dimensions()
         .map_err(|e| unreadable(e.to_string()))?;
     if u64::from(w) * u64::from(h) > MAX_PIXELS {
         return Err(ImagingError::TooLarge {
-            file,
+            file: file.to_string(),
             width: w,
             height: h,
             max: MAX_PIXELS,
         });
     }
-    reader = ImageReader::open(path)
-        .map_err(|e| unreadable(e.to_string()))?
-        .with_guessed_format()
-        .map_err(|e| unreadable(e.to_string()))?;
+    let mut r = reader()?;
     let mut limits = image::Limits::default();
     limits.max_alloc = Some(MAX_PIXELS * 8);
-    reader.limits(limits);
-    Ok(reader
-        .decode()
+    r.limits(limits);
+    Ok(r.decode()
         .map_err(|e| unreadable(e.to_string()))?
         .to_luma8())
 }
