@@ -1,4 +1,5 @@
 //! Campaigns: all runs, resume, shards and merge, and a campaign killed for real and resumed.
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

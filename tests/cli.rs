@@ -1,4 +1,5 @@
 //! The headless CLI: JSON contracts, closed-form agreement, bad-input exit codes.
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use std::process::Command;
 

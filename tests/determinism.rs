@@ -1,4 +1,5 @@
 //! The same inputs give bit-identical states with 1, 2 and 3 worker threads.
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use glam::{DQuat, DVec3};
 use repose::dem::walls::{Wall, WallShape};

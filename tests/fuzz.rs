@@ -1,6 +1,7 @@
 //! Property-based fuzzing of everything a user hands in: presets, designs, images, recordings.
 //! Each property runs 10,000 generated inputs; every input must give a value or a clean refusal, never a
 //! panic, and an accepted preset must hold only in-range values.
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use proptest::prelude::*;
 use repose::doe::design::DesignFile;

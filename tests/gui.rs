@@ -1,5 +1,6 @@
 //! The app driven as a person would (egui_kittest, no renderer, no display).
 #![cfg(feature = "gui")]
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use std::time::{Duration, Instant};
 

@@ -1,4 +1,5 @@
 //! The heap measurement on synthetic cones of known angle (tolerance 0.5°, as the lift issue asks).
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use glam::DVec3;
 use image::{GrayImage, Luma};

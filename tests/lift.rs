@@ -1,4 +1,5 @@
 //! A tiny bottomless-cylinder lift end to end, the shipped presets, and the recording format.
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;

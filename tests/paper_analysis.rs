@@ -3,6 +3,7 @@
 //! Tolerances: printed figures have 2–4 significant digits; where our honest computation differs from a
 //! printed figure (A coefficient 119.50 vs 118.75, K3(A) 13.12 vs 13.17, p(B) 0.123 vs 0.118), the test pins
 //! the computed value and README.md documents the difference.
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use std::path::Path;
 

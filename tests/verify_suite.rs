@@ -1,4 +1,5 @@
 //! The whole physics verification suite must pass (tolerances are stated in each check).
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use repose::experiment::verify;
 

@@ -100,7 +100,8 @@ impl ClumpTemplate {
             )));
         }
         for (k, s) in self.spheres.iter().enumerate() {
-            if !(s.radius_m.is_finite() && s.radius_m > 0.0) || !s.center_m.is_finite() {
+            let radius_ok = s.radius_m.is_finite() && s.radius_m > 0.0;
+            if !radius_ok || !s.center_m.is_finite() {
                 return Err(DemError::InvalidTemplate(format!(
                     "template '{}' sphere {k}: radius must be finite and > 0 and the centre finite (got r = {}, c = {:?})",
                     self.name, s.radius_m, s.center_m

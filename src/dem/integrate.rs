@@ -48,7 +48,7 @@ pub fn no_squish(q: DQuat, ang_mom: DVec3, inertia: DVec3, dt_s: f64) -> DQuat {
         let angle = tau * l_body[axis] / i;
         let unit = [DVec3::X, DVec3::Y, DVec3::Z][axis];
         let r = DQuat::from_axis_angle(unit, angle);
-        q = q * r;
+        q *= r;
         l_body = r.inverse() * l_body;
     };
     let h = 0.5 * dt_s;

@@ -90,7 +90,7 @@ impl Wall {
         match self.shape {
             WallShape::Plane { point, normal } => {
                 let dist = (x - point).dot(normal);
-                (dist < r && dist > -r).then(|| WallTouch::Plane(normal, r - dist))
+                (dist < r && dist > -r).then_some(WallTouch::Plane(normal, r - dist))
             }
             WallShape::Plate { center, size_m } => {
                 let h = 0.5 * size_m;

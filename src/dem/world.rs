@@ -212,11 +212,11 @@ impl World {
         let slots = self.walls.len();
         if slots != self.wall_slots || self.wall_history.len() != n * slots {
             let mut history = vec![ContactHistory::default(); n * slots];
-            let old_n = if self.wall_slots > 0 {
-                self.wall_history.len() / self.wall_slots
-            } else {
-                0
-            };
+            let old_n = self
+                .wall_history
+                .len()
+                .checked_div(self.wall_slots)
+                .unwrap_or(0);
             for s in 0..old_n.min(n) {
                 for w in 0..self.wall_slots.min(slots) {
                     history[s * slots + w] = self.wall_history[s * self.wall_slots + w];

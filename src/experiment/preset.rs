@@ -713,7 +713,7 @@ impl TemplateFile {
                 .join(&file_name),
             PathBuf::from("assets").join("templates").join(&file_name),
         ];
-        for path in candidates.iter().filter(|p| p.is_file()) {
+        if let Some(path) = candidates.iter().find(|p| p.is_file()) {
             let text = std::fs::read_to_string(path).map_err(|e| PresetError::Unreadable {
                 file: path.display().to_string(),
                 message: e.to_string(),

@@ -194,7 +194,7 @@ impl App {
             state,
             preset,
             preset_error,
-            params: ParamsView::default(),
+            params: ParamsView,
             run: RunView::default(),
             silhouettes: SilhouettesView::default(),
             design,
