@@ -25,18 +25,26 @@ pub struct AnalyzeArgs {
     /// Factor columns, comma separated (default: every numeric column but the response, run, replicate, seed).
     #[arg(long, value_delimiter = ',')]
     factors: Option<Vec<String>>,
-    /// Model terms: linear, interaction, quadratic or full.
-    #[arg(long, default_value = "linear")]
-    terms: String,
-    /// Solve this factor for the target angle …
-    #[arg(long)]
-    solve: Option<String>,
-    /// … with these factors fixed, NAME=VALUE (repeatable).
-    #[arg(long = "fix", value_name = "NAME=VALUE")]
-    fix: Vec<String>,
+    /// Model and inverse solve.
+    #[command(flatten)]
+    model: ModelArgs,
     /// Print one JSON document on stdout.
     #[arg(long)]
     json: bool,
+}
+
+/// Regression terms and the inverse solve, shared by `analyze` and `doe`.
+#[derive(Debug, Args)]
+pub struct ModelArgs {
+    /// Model terms: linear, interaction, quadratic or full.
+    #[arg(long, default_value = "linear")]
+    pub terms: String,
+    /// Solve this factor for the target angle …
+    #[arg(long)]
+    pub solve: Option<String>,
+    /// … with these factors fixed, NAME=VALUE (repeatable).
+    #[arg(long = "fix", value_name = "NAME=VALUE")]
+    pub fix: Vec<String>,
 }
 
 /// Parses NAME=VALUE pairs.
@@ -121,7 +129,13 @@ pub fn print_analysis(a: &Analysis) {
 pub fn run(a: AnalyzeArgs) -> anyhow::Result<i32> {
     let data = Dataset::from_csv(&a.runs, &a.response, a.factors.as_deref())
         .map_err(|e| BadInput(e.to_string()))?;
-    let result = analysis(&data, a.target, &a.terms, a.solve.as_deref(), &a.fix)?;
+    let result = analysis(
+        &data,
+        a.target,
+        &a.model.terms,
+        a.model.solve.as_deref(),
+        &a.model.fix,
+    )?;
     if a.json {
         print_json(&result)?;
     } else {

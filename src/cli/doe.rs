@@ -37,15 +37,9 @@ pub struct DoeArgs {
     /// Combine the shard files in --out into runs.csv and analyse.
     #[arg(long)]
     merge: bool,
-    /// Regression terms: linear, interaction, quadratic or full.
-    #[arg(long, default_value = "linear")]
-    terms: String,
-    /// Solve this factor for the design's target angle …
-    #[arg(long)]
-    solve: Option<String>,
-    /// … with these fixed, NAME=VALUE (repeatable).
-    #[arg(long = "fix", value_name = "NAME=VALUE")]
-    fix: Vec<String>,
+    /// Model and inverse solve.
+    #[command(flatten)]
+    model: super::analyze::ModelArgs,
     /// Print one JSON document on stdout.
     #[arg(long)]
     json: bool,
@@ -86,15 +80,7 @@ pub fn run(a: DoeArgs) -> anyhow::Result<i32> {
                 .unwrap_or_default()
         ))
     });
-    let threads = match a.threads {
-        Some(0) => {
-            return Err(BadInput("--threads = 0 is out of range (allowed: >= 1)".into()).into());
-        }
-        Some(n) => n,
-        None => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-    };
+    let threads = super::thread_count(a.threads)?;
     let per_job = (threads / a.jobs).max(1);
     let total = campaign.runs(shard).map_err(bad)?.len();
     let rows = if a.merge {
@@ -144,9 +130,9 @@ pub fn run(a: DoeArgs) -> anyhow::Result<i32> {
         let an = analysis(
             &data,
             campaign.design.target_angle_deg,
-            &a.terms,
-            a.solve.as_deref(),
-            &a.fix,
+            &a.model.terms,
+            a.model.solve.as_deref(),
+            &a.model.fix,
         )?;
         atomic_write(&out.join("analysis.json"), &serde_json::to_vec_pretty(&an)?)?;
         Some(an)

@@ -58,20 +58,25 @@ pub enum Command {
     Gui(gui::GuiArgs),
 }
 
+/// The `--threads` value: at least 1, all cores when not given.
+pub fn thread_count(threads: Option<usize>) -> Result<usize, BadInput> {
+    match threads {
+        Some(0) => Err(BadInput(
+            "--threads = 0 is out of range (allowed: >= 1)".into(),
+        )),
+        Some(n) => Ok(n),
+        None => Ok(std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)),
+    }
+}
+
 /// Runs `f` on a rayon pool of `threads` workers (all cores when `None`).
 pub fn with_threads<T: Send>(
     threads: Option<usize>,
     f: impl FnOnce() -> T + Send,
 ) -> anyhow::Result<(T, usize)> {
-    let n = match threads {
-        Some(0) => {
-            return Err(BadInput("--threads = 0 is out of range (allowed: >= 1)".into()).into());
-        }
-        Some(n) => n,
-        None => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-    };
+    let n = thread_count(threads)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build()?;
     Ok((pool.install(f), n))
 }
