@@ -160,12 +160,6 @@ impl World {
         }
     }
 
-    /// Replaces the material table (for example after an interaction changed).
-    pub fn set_table(&mut self, table: PairTable) {
-        self.dense = table.dense();
-        self.table = table;
-    }
-
     /// Adds a body; returns its index.
     pub fn add_body(&mut self, spec: &BodySpec<'_>) -> usize {
         let b = push_body(&mut self.bodies, &mut self.spheres, spec);
@@ -238,15 +232,6 @@ impl World {
         self.pair_out
             .resize(self.neighbors.pairs.len(), PairForces::default());
         self.dirty = false;
-    }
-
-    /// Computes forces for the current state without moving anything (the first step does this itself).
-    pub fn evaluate_forces(&mut self) {
-        if self.dirty {
-            self.refresh_layout();
-        }
-        self.compute_contacts();
-        self.accumulate_and_kick(0.0);
     }
 
     /// Advances the world by one time step.

@@ -95,14 +95,13 @@ pub fn free_asymmetric_top() -> Vec<Check> {
             rotation: scheme,
             ..Default::default()
         };
-        let mut world = World::new(PairTable::default(), config);
         let mut table = PairTable::default();
         let mat = table.add_material(crate::dem::Material {
             poisson: 0.3,
             shear_modulus_pa: 1e9,
             density_kg_m3: 1.0,
         });
-        world.set_table(table);
+        let mut world = World::new(table, config);
         world.add_body(&BodySpec {
             mass_properties: &mp,
             radii_m: &[0.01],
