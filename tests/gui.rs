@@ -145,6 +145,22 @@ fn a_tiny_run_shows_progress_a_result_and_scrubs() {
         "{:?}",
         h.state().silhouettes.angles
     );
+    // Dragging the upper band line down to 55 % of the heap height makes a manual band and re-measures.
+    let before = h.state().silhouettes.angles.clone();
+    let height = result.heap_height_m[0];
+    h.state_mut().silhouettes.drag_to(0, 0.55 * height);
+    h.run_steps(2);
+    assert!(!h.state().silhouettes.from_preset);
+    assert!(
+        (h.state().silhouettes.high_fraction - 0.55).abs() < 1e-9,
+        "{}",
+        h.state().silhouettes.high_fraction
+    );
+    assert_ne!(
+        h.state().silhouettes.angles,
+        before,
+        "the angles follow the band"
+    );
 }
 
 #[test]

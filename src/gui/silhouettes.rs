@@ -19,6 +19,8 @@ pub struct SilhouettesView {
     pub from_preset: bool,
     cache_key: Option<(usize, usize, [u64; 3], bool)>,
     textures: Vec<egui::TextureHandle>,
+    /// Per view: pixel size (m), base row, heap height (m) and band of the cached measurement.
+    geometry: Vec<(f64, u32, f64, Band)>,
     /// Angles (view, side, degrees) of the cached measurement, or the error.
     pub angles: Result<Vec<(String, f64, f64)>, String>,
 }
@@ -32,12 +34,34 @@ impl Default for SilhouettesView {
             from_preset: true,
             cache_key: None,
             textures: Vec::new(),
+            geometry: Vec::new(),
             angles: Ok(Vec::new()),
         }
     }
 }
 
 impl SilhouettesView {
+    /// Moves the band edge of view `k` (0: +X, 1: +Z) nearer to height `h` (m above the plate) to it, as a
+    /// drag on the picture does; the band becomes a manual one.
+    pub fn drag_to(&mut self, k: usize, h: f64) {
+        let Some(&(_, _, height_m, band)) = self.geometry.get(k) else {
+            return;
+        };
+        if self.from_preset {
+            self.from_preset = false;
+            self.low_fraction = 0.0;
+            self.low_m = band.low;
+            self.high_fraction = band.high / height_m;
+        }
+        let h = h.clamp(0.0, height_m);
+        if (h - band.low).abs() <= (h - band.high).abs() {
+            self.low_fraction = 0.0;
+            self.low_m = h.min(0.95 * self.high_fraction * height_m);
+        } else {
+            self.high_fraction = (h / height_m).clamp((self.low_m / height_m + 0.05).min(1.0), 1.0);
+        }
+    }
+
     /// Shows the view.
     pub fn ui(&mut self, ui: &mut egui::Ui, run: &RunView, preset: &Preset) {
         ui.horizontal(|ui| {
@@ -102,6 +126,17 @@ impl SilhouettesView {
             };
             match measure_recorded_frame(frame, header, preset.imaging.pixel_m, band) {
                 Ok(views) => {
+                    self.geometry = views
+                        .iter()
+                        .map(|v| {
+                            (
+                                v.silhouette.pixel_m,
+                                v.silhouette.image.height() - 1,
+                                v.measurement.height,
+                                v.measurement.band,
+                            )
+                        })
+                        .collect();
                     self.textures = views
                         .iter()
                         .map(|v| {
@@ -160,11 +195,26 @@ impl SilhouettesView {
             }
         }
         egui::ScrollArea::vertical().show(ui, |ui| {
-            for (t, name) in self.textures.iter().zip(["from +X", "from +Z"]) {
-                ui.label(name);
+            let mut dragged_to: Option<(usize, f64)> = None;
+            for (k, (t, name)) in self.textures.iter().zip(["from +X", "from +Z"]).enumerate() {
+                ui.label(format!("{name} (drag a band line up or down to move it)"));
                 let size = t.size_vec2();
                 let w = ui.available_width().min(size.x * 2.0);
-                ui.image((t.id(), egui::vec2(w, w * size.y / size.x)));
+                let resp = ui.add(
+                    egui::Image::new((t.id(), egui::vec2(w, w * size.y / size.x)))
+                        .sense(egui::Sense::drag()),
+                );
+                if let (true, Some(pos), Some(g)) = (
+                    resp.dragged(),
+                    resp.interact_pointer_pos(),
+                    self.geometry.get(k),
+                ) {
+                    let row = f64::from((pos.y - resp.rect.top()) / resp.rect.height() * size.y);
+                    dragged_to = Some((k, (f64::from(g.1) + 0.5 - row) * g.0));
+                }
+            }
+            if let Some((k, h)) = dragged_to {
+                self.drag_to(k, h);
             }
         });
     }
