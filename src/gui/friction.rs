@@ -87,7 +87,7 @@ impl FrictionView {
             ui.end_row();
             for (k, text) in angles.iter_mut().enumerate() {
                 let l = ui.label(PAIRS[k]);
-                ui.add(egui::TextEdit::singleline(text).desired_width(160.0))
+                ui.add_sized([200.0, 20.0], egui::TextEdit::singleline(text))
                     .labelled_by(l.id);
                 let parsed: Result<Vec<f64>, _> = text
                     .split(',')
