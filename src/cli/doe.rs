@@ -7,9 +7,9 @@ use serde::Serialize;
 
 use super::analyze::{analysis, print_analysis};
 use super::{BadInput, print_json};
-use repose::doe::analysis::{Analysis, Dataset};
+use repose::doe::analysis::Analysis;
 use repose::experiment::campaign::{
-    Campaign, CampaignError, CampaignEvent, RunRow, Shard, merge_shards, run_campaign,
+    Campaign, CampaignError, CampaignEvent, RunRow, Shard, merge_shards, rows_dataset, run_campaign,
 };
 use repose::fsutil::atomic_write;
 
@@ -112,21 +112,13 @@ pub fn run(a: DoeArgs) -> anyhow::Result<i32> {
     // A shard analyses nothing: its runs are only part of the design.
     let complete = shard.is_none() && rows.len() == campaign.runs(None).map_err(bad)?.len();
     let result = if complete {
-        let data = Dataset {
-            factors: campaign
-                .design
-                .factors
-                .iter()
-                .map(|f| f.name.clone())
-                .collect(),
-            columns: campaign
-                .design
-                .factors
-                .iter()
-                .map(|f| rows.iter().map(|r| r.factors[&f.name]).collect())
-                .collect(),
-            response: rows.iter().map(|r| r.angle_deg).collect(),
-        };
+        let names: Vec<String> = campaign
+            .design
+            .factors
+            .iter()
+            .map(|f| f.name.clone())
+            .collect();
+        let data = rows_dataset(&names, &rows);
         let an = analysis(
             &data,
             campaign.design.target_angle_deg,

@@ -14,6 +14,7 @@ use serde::Serialize;
 use super::preset::{LoadedPreset, Preset, PresetError};
 use super::run::{RunFailure, run_and_measure};
 use crate::doe::DoeError;
+use crate::doe::analysis::Dataset;
 use crate::doe::design::{DesignFile, DesignPoint};
 use crate::fsutil::atomic_write;
 
@@ -65,6 +66,22 @@ pub struct RunRow {
     pub flanks_deg: Vec<f64>,
     /// Seed of the run.
     pub seed: u64,
+}
+
+/// The analysis input of finished runs: one column per named factor (NaN where a row lacks it), the angle.
+pub fn rows_dataset(factors: &[String], rows: &[RunRow]) -> Dataset {
+    Dataset {
+        factors: factors.to_vec(),
+        columns: factors
+            .iter()
+            .map(|n| {
+                rows.iter()
+                    .map(|r| r.factors.get(n).copied().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect(),
+        response: rows.iter().map(|r| r.angle_deg).collect(),
+    }
 }
 
 /// A loaded design with its base preset.

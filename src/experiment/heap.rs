@@ -42,22 +42,17 @@ pub fn heap_spheres(world: &World) -> Vec<(DVec3, f64)> {
         .collect()
 }
 
-/// Measures both views with the preset's imaging settings (`band` overrides the preset's band rule).
-pub fn measure_views(
+/// Measures both views of spheres (centre, radius) above the plate with a pixel size and a band rule.
+pub fn measure_spheres(
     spheres: &[(DVec3, f64)],
-    preset: &Preset,
-    band: Option<&dyn Fn(f64) -> Band>,
+    pixel_m: f64,
+    half_width_m: f64,
+    band_of: &dyn Fn(f64) -> Band,
 ) -> Result<Vec<ViewMeasurement>, ImagingError> {
-    let half = 0.5 * preset.plate.size_m;
-    let default_band = |h: f64| Band {
-        low: preset.band_low_m(h),
-        high: preset.imaging.band_high_fraction * h,
-    };
-    let band_of: &dyn Fn(f64) -> Band = band.unwrap_or(&default_band);
     [View::X, View::Z]
         .into_iter()
         .map(|view| {
-            let silhouette = Silhouette::of_spheres(spheres, view, preset.imaging.pixel_m, half);
+            let silhouette = Silhouette::of_spheres(spheres, view, pixel_m, half_width_m);
             let measurement = measure_binary(&silhouette.image, frame(&silhouette), band_of)?;
             Ok(ViewMeasurement {
                 view,
@@ -66,6 +61,23 @@ pub fn measure_views(
             })
         })
         .collect()
+}
+
+/// Measures both views with the preset's imaging settings and band rule.
+pub fn measure_views(
+    spheres: &[(DVec3, f64)],
+    preset: &Preset,
+) -> Result<Vec<ViewMeasurement>, ImagingError> {
+    let band_of = |h: f64| Band {
+        low: preset.band_low_m(h),
+        high: preset.imaging.band_high_fraction * h,
+    };
+    measure_spheres(
+        spheres,
+        preset.imaging.pixel_m,
+        0.5 * preset.plate.size_m,
+        &band_of,
+    )
 }
 
 /// The metric frame of a silhouette.
@@ -133,17 +145,5 @@ pub fn measure_recorded_frame(
         .iter()
         .map(|(p, r)| (p.as_dvec3(), f64::from(*r)))
         .collect();
-    let half = 0.5 * header.plate_size_m;
-    [View::X, View::Z]
-        .into_iter()
-        .map(|view| {
-            let silhouette = Silhouette::of_spheres(&spheres, view, pixel_m, half);
-            let measurement = measure_binary(&silhouette.image, self::frame(&silhouette), band_of)?;
-            Ok(ViewMeasurement {
-                view,
-                silhouette,
-                measurement,
-            })
-        })
-        .collect()
+    measure_spheres(&spheres, pixel_m, 0.5 * header.plate_size_m, band_of)
 }

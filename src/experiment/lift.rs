@@ -18,9 +18,7 @@ use glam::{DQuat, DVec3};
 use serde::Serialize;
 
 use super::preset::{LoadedPreset, TemplateFile};
-use super::recording::{
-    Frame, Header, RecordedBody, RecordingError, RecordingWriter, recorded_template,
-};
+use super::recording::{Frame, Header, RecordingError, RecordingWriter, recorded_template};
 use crate::dem::timestep::rayleigh_time_step_s;
 use crate::dem::walls::{Wall, WallShape};
 use crate::dem::{BodySpec, DemError, MassProperties, PairTable, World, WorldConfig};
@@ -572,27 +570,15 @@ impl Recorder<'_, '_> {
         let cyl = world.walls[cylinder]
             .active
             .then(|| cylinder_base_z(world, cylinder));
+        if self.writer.is_none() && self.sink.is_none() {
+            return Ok(());
+        }
+        let frame = Frame::of_world(world, scales, phase.code(), cyl);
         if let Some(w) = self.writer.as_mut() {
-            w.frame(world, scales, phase.code(), cyl)?;
+            w.frame(&frame)?;
         }
         if let Some(sink) = self.sink.as_mut() {
-            let b = &world.bodies;
-            let bodies = (0..b.len())
-                .map(|i| RecordedBody {
-                    template: b.tag[i] as u16,
-                    active: b.active[i],
-                    scale: scales.get(i).copied().unwrap_or(1.0),
-                    pos: b.pos[i].as_vec3(),
-                    quat: b.quat[i].as_quat(),
-                })
-                .collect();
-            sink(FrameEvent::Frame(Frame {
-                time_s: world.time_s,
-                phase: phase.code(),
-                cylinder_base_z_m: cyl.unwrap_or(0.0),
-                cylinder_present: cyl.is_some(),
-                bodies,
-            }));
+            sink(FrameEvent::Frame(frame));
         }
         Ok(())
     }

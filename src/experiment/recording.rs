@@ -112,6 +112,28 @@ pub struct Recording {
 }
 
 impl Frame {
+    /// The current state of `world`: body tags are template indices, `scales` the per-body template scales,
+    /// `cylinder` the height of the cylinder's rim when it is still there.
+    pub fn of_world(world: &World, scales: &[f32], phase: u8, cylinder: Option<f64>) -> Self {
+        let b = &world.bodies;
+        let bodies = (0..b.len())
+            .map(|i| RecordedBody {
+                template: b.tag[i] as u16,
+                active: b.active[i],
+                scale: scales.get(i).copied().unwrap_or(1.0),
+                pos: b.pos[i].as_vec3(),
+                quat: b.quat[i].as_quat(),
+            })
+            .collect();
+        Self {
+            time_s: world.time_s,
+            phase,
+            cylinder_base_z_m: cylinder.unwrap_or(0.0),
+            cylinder_present: cylinder.is_some(),
+            bodies,
+        }
+    }
+
     /// World positions and radii of every sphere of the active bodies.
     pub fn spheres(&self, header: &Header) -> Vec<(Vec3, f32)> {
         let mut out = Vec::new();
@@ -176,30 +198,21 @@ impl RecordingWriter {
         Ok(w)
     }
 
-    /// Appends the current state of `world` (body tags are template indices, `scales` the per-body scales).
-    pub fn frame(
-        &mut self,
-        world: &World,
-        scales: &[f32],
-        phase: u8,
-        cylinder: Option<f64>,
-    ) -> Result<(), RecordingError> {
-        let b = &world.bodies;
-        let mut buf = Vec::with_capacity(32 + b.len() * BODY_BYTES);
+    /// Appends one frame.
+    pub fn frame(&mut self, frame: &Frame) -> Result<(), RecordingError> {
+        let mut buf = Vec::with_capacity(32 + frame.bodies.len() * BODY_BYTES);
         buf.push(1u8);
-        buf.extend_from_slice(&world.time_s.to_le_bytes());
-        buf.push(phase);
-        buf.extend_from_slice(&cylinder.unwrap_or(0.0).to_le_bytes());
-        buf.push(u8::from(cylinder.is_some()));
-        buf.extend_from_slice(&(b.len() as u32).to_le_bytes());
-        for i in 0..b.len() {
-            buf.extend_from_slice(&(b.tag[i] as u16).to_le_bytes());
-            buf.push(u8::from(b.active[i]));
-            buf.extend_from_slice(&scales.get(i).copied().unwrap_or(1.0).to_le_bytes());
-            let p = b.pos[i].as_vec3();
-            let q = b.quat[i];
+        buf.extend_from_slice(&frame.time_s.to_le_bytes());
+        buf.push(frame.phase);
+        buf.extend_from_slice(&frame.cylinder_base_z_m.to_le_bytes());
+        buf.push(u8::from(frame.cylinder_present));
+        buf.extend_from_slice(&(frame.bodies.len() as u32).to_le_bytes());
+        for b in &frame.bodies {
+            buf.extend_from_slice(&b.template.to_le_bytes());
+            buf.push(u8::from(b.active));
+            buf.extend_from_slice(&b.scale.to_le_bytes());
             for v in [
-                p.x, p.y, p.z, q.x as f32, q.y as f32, q.z as f32, q.w as f32,
+                b.pos.x, b.pos.y, b.pos.z, b.quat.x, b.quat.y, b.quat.z, b.quat.w,
             ] {
                 buf.extend_from_slice(&v.to_le_bytes());
             }

@@ -105,7 +105,7 @@ pub fn run_and_measure_with(
     options.recording = out.map(|d| d.join("recording.rpr"));
     let outcome = run_lift(preset, options, progress)?;
     let spheres = heap_spheres(&outcome.world);
-    let views = measure_views(&spheres, &preset.preset, None)?;
+    let views = measure_views(&spheres, &preset.preset)?;
     let flanks = flank_records(&views);
     let angle_deg = flanks.iter().map(|f| f.angle_deg).sum::<f64>() / flanks.len().max(1) as f64;
     let w = &outcome.world;

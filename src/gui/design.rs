@@ -11,7 +11,7 @@ use crate::doe::analysis::{Analysis, Dataset, analyze};
 use crate::doe::design::DesignFile;
 use crate::doe::regression::TermSet;
 use crate::doe::solve::solve;
-use crate::experiment::campaign::{Campaign, CampaignEvent, RunRow, run_campaign};
+use crate::experiment::campaign::{Campaign, CampaignEvent, RunRow, rows_dataset, run_campaign};
 
 /// What the campaign job sends.
 pub enum DesignEvent {
@@ -148,19 +148,7 @@ impl DesignView {
     pub fn reanalyse(&mut self) {
         let Some(d) = &self.design else { return };
         let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
-        let data = Dataset {
-            factors: names.clone(),
-            columns: names
-                .iter()
-                .map(|n| {
-                    self.rows
-                        .iter()
-                        .map(|r| r.factors.get(n).copied().unwrap_or(f64::NAN))
-                        .collect()
-                })
-                .collect(),
-            response: self.rows.iter().map(|r| r.angle_deg).collect(),
-        };
+        let data = rows_dataset(&names, &self.rows);
         self.analysis =
             Some(analyze(&data, d.target_angle_deg, self.terms).map_err(|e| e.to_string()));
         self.solution = None;
