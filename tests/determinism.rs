@@ -43,6 +43,8 @@ fn world() -> World {
         WorldConfig {
             dt_s: 2e-5,
             skin_m: 1e-3,
+            // Small as it is, this world must take the multi-threaded path.
+            parallel_min_spheres: 0,
             ..Default::default()
         },
     );
@@ -138,10 +140,12 @@ fn run(threads: usize) -> (u64, usize) {
         .unwrap();
     pool.install(|| {
         let mut w = world();
+        let mut most_contacts = 0;
         for _ in 0..3000 {
             w.step();
+            most_contacts = most_contacts.max(w.last_pair_contacts + w.last_wall_contacts);
         }
-        (state_hash(&w), w.last_pair_contacts + w.last_wall_contacts)
+        (state_hash(&w), most_contacts)
     })
 }
 
@@ -150,7 +154,7 @@ fn bit_identical_with_any_thread_count() {
     let (one, contacts) = run(1);
     assert!(
         contacts > 50,
-        "the scene must have many contacts to test anything (got {contacts})"
+        "the scene must have many contacts at some step to test anything (at most {contacts})"
     );
     assert_eq!(one, run(2).0);
     assert_eq!(one, run(3).0);

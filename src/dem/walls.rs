@@ -81,12 +81,36 @@ impl Wall {
         }
     }
 
+    /// A point that moves with the wall (for the neighbour list's rebuild rule), m.
+    pub fn reference_point(&self) -> DVec3 {
+        match self.shape {
+            WallShape::Plane { point, .. } => point,
+            WallShape::Plate { center, .. } => center,
+            WallShape::Cylinder { base_center, .. } => base_center,
+        }
+    }
+
+    /// True when a sphere centre `x` is closer than `reach` to the wall surface, active or not (the
+    /// neighbour list keeps such spheres as wall candidates).
+    pub fn within_reach(&self, x: DVec3, reach: f64) -> bool {
+        match self.geometry(x, reach) {
+            Some(WallTouch::Plane(..)) => true,
+            Some(WallTouch::Point(p)) => (x - p).length_squared() < reach * reach,
+            None => false,
+        }
+    }
+
     /// The contact geometry of a sphere (centre `x`, radius `r`), or `None` when it cannot touch.
     #[inline]
     pub fn touch(&self, x: DVec3, r: f64) -> Option<WallTouch> {
         if !self.active {
             return None;
         }
+        self.geometry(x, r)
+    }
+
+    #[inline]
+    fn geometry(&self, x: DVec3, r: f64) -> Option<WallTouch> {
         match self.shape {
             WallShape::Plane { point, normal } => {
                 let dist = (x - point).dot(normal);

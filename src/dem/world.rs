@@ -1,31 +1,35 @@
 //! The simulated world and its step pipeline.
 //!
-//! One step (velocity Verlet):
-//! 1. half kick of v and L, drift of x, rotation of q (per body);
-//! 2. sphere elements placed from their bodies;
-//! 3. removal below the kill plane, neighbour-list rebuild when a sphere moved more than skin/2;
-//! 4. sphere–sphere contacts, one independent result per pair;
-//! 5. sphere–wall contacts, one result per sphere;
-//! 6. per body: forces and torques summed in a fixed order, gravity, the optional rolling limiter,
-//!    the second half kick.
+//! One step (velocity Verlet), each phase run by the world's thread team (see `team.rs`) on fixed shares:
+//! 1. per body: half kick of v and L, drift of x, rotation of q, sphere elements placed;
+//! 2. removal below the kill plane; a neighbour-list rebuild when walls were added or moved more than
+//!    skin/2;
+//! 3. per slot (spatial order): the sphere states gathered into one compact array, the rebuild check
+//!    (a sphere moved more than skin/2), and the sphere–wall contacts of the wall candidates, which start
+//!    the slot's load;
+//! 4. sphere–sphere contacts block by block, even blocks then odd blocks (neighbor.rs), each contact
+//!    added to both slots' loads;
+//! 5. per body: loads summed over its spheres in sphere order, gravity, the optional rolling limiter, the
+//!    second half kick.
 //!
-//! Every parallel phase writes only its own slots and every sum runs in a fixed order, so the result
-//! is bit-identical with any number of threads.
+//! No two workers write the same element, and every sum runs in an order fixed by the geometry, so the
+//! result is bit-identical with any number of threads.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
 use crate::dem::contact::{
-    ContactHistory, ContactModel, ContactSide, PairForces, sphere_sphere, sphere_wall,
-    sphere_wall_with_normal,
+    ContactHistory, ContactModel, ContactSide, sphere_sphere, sphere_wall, sphere_wall_with_normal,
+    unit_or_zero,
 };
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::{PairParams, PairTable};
 use crate::dem::neighbor::NeighborList;
+use crate::dem::team::{Team, balanced_ranges};
 use crate::dem::walls::{Wall, WallTouch};
 
 /// Opt-in limiter against CDT chatter at rest (physics.md §5).
@@ -52,6 +56,13 @@ pub struct WorldConfig {
     pub rolling_limiter: Option<RollingLimiter>,
     /// Bodies whose centre of mass falls below this height are removed, m.
     pub kill_below_z_m: Option<f64>,
+    /// Worlds with fewer spheres step on one thread (a thread team costs more than it saves there).
+    #[serde(default = "default_parallel_min_spheres")]
+    pub parallel_min_spheres: usize,
+}
+
+fn default_parallel_min_spheres() -> usize {
+    1000
 }
 
 impl Default for WorldConfig {
@@ -64,11 +75,42 @@ impl Default for WorldConfig {
             skin_m: 1e-3,
             rolling_limiter: None,
             kill_below_z_m: None,
+            parallel_min_spheres: default_parallel_min_spheres(),
         }
     }
 }
 
-/// Loads on one sphere from walls.
+/// What the pair kernel needs of one sphere, gathered once per step in slot order (one cache line pair
+/// per sphere instead of six scattered arrays per contact side).
+#[derive(Clone, Copy, Debug, Default)]
+struct Kin {
+    pos: DVec3,
+    radius_m: f64,
+    vel: DVec3,
+    body_mass_kg: f64,
+    omega: DVec3,
+    omega_unit: DVec3,
+    body_com: DVec3,
+    material: u32,
+}
+
+impl Kin {
+    #[inline(always)]
+    fn side(&self) -> ContactSide {
+        ContactSide {
+            pos: self.pos,
+            vel: self.vel,
+            omega: self.omega,
+            omega_unit: self.omega_unit,
+            radius_m: self.radius_m,
+            body_mass_kg: self.body_mass_kg,
+            body_com: self.body_com,
+        }
+    }
+}
+
+/// Contact loads summed onto one sphere (slot order): force, tangential torque about the sphere centre,
+/// rolling torque on its body.
 #[derive(Clone, Copy, Debug, Default)]
 struct SphereLoad {
     force: DVec3,
@@ -85,10 +127,22 @@ pub struct PhaseTimes {
     pub neighbor: Duration,
     /// Sphere–sphere contacts.
     pub pairs: Duration,
-    /// Sphere–wall contacts.
+    /// Gathering sphere states in slot order and sphere–wall contacts.
     pub walls: Duration,
     /// Summation onto bodies and the second kick.
     pub accumulate: Duration,
+}
+
+/// Work shares of the team, fixed between layout changes.
+#[derive(Clone, Debug, Default)]
+struct Shares {
+    team_size: usize,
+    /// Body ranges of the body phases.
+    bodies: Vec<(usize, usize)>,
+    /// Slot ranges of the gather-and-walls phase.
+    slots: Vec<(usize, usize)>,
+    /// Per pair phase (even blocks, odd blocks): which of the phase's blocks each worker takes.
+    blocks: [Vec<(usize, usize)>; 2],
 }
 
 /// Bodies, walls, materials and the pipeline state.
@@ -120,15 +174,39 @@ pub struct World {
     /// Phase timings.
     pub times: PhaseTimes,
     neighbors: NeighborList,
-    wall_history: Vec<ContactHistory>,
-    /// Per sphere, which wall history slots may be non-zero (bit w for wall w).
-    wall_mask: Vec<u64>,
-    wall_slots: usize,
-    pair_out: Vec<PairForces>,
-    sphere_load: Vec<SphereLoad>,
+    kin: Vec<Kin>,
+    load: Vec<SphereLoad>,
+    /// ω/|ω| per body, set with ω in the first phase.
+    omega_unit: Vec<DVec3>,
     include: Vec<bool>,
     dense: Vec<PairParams>,
+    shares: Shares,
+    team: Option<Arc<Team>>,
     dirty: bool,
+}
+
+/// Cuts `s` into the given sorted, non-overlapping ranges (gaps between them are skipped).
+fn split_ranges<'a, T>(mut s: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(ranges.len());
+    let mut offset = 0;
+    for &(a, b) in ranges {
+        let rest = std::mem::take(&mut s);
+        let (_, rest) = rest.split_at_mut(a - offset);
+        let (mid, rest) = rest.split_at_mut(b - a);
+        out.push(mid);
+        s = rest;
+        offset = b;
+    }
+    out
+}
+
+/// One block of a pair phase: its pairs, their history, and the loads of the slots they can touch.
+struct PairBlock<'a> {
+    first_pair: usize,
+    pairs: &'a [[u32; 2]],
+    history: &'a mut [ContactHistory],
+    load_base: usize,
+    load: &'a mut [SphereLoad],
 }
 
 impl World {
@@ -149,13 +227,13 @@ impl World {
             last_wall_contacts: 0,
             worst_pair_overlap: (0.0, usize::MAX),
             times: PhaseTimes::default(),
-            wall_history: Vec::new(),
-            wall_mask: Vec::new(),
-            wall_slots: 0,
-            pair_out: Vec::new(),
-            sphere_load: Vec::new(),
+            kin: Vec::new(),
+            load: Vec::new(),
+            omega_unit: Vec::new(),
             include: Vec::new(),
             dense,
+            shares: Shares::default(),
+            team: None,
             dirty: true,
         }
     }
@@ -190,9 +268,9 @@ impl World {
         self.neighbors.builds
     }
 
-    /// The candidate pairs of the Verlet list (i < j).
+    /// The candidate pairs of the Verlet list as sphere indices (smaller first).
     pub fn neighbor_pair_list(&self) -> &[[u32; 2]] {
-        &self.neighbors.pairs
+        &self.neighbors.pair_spheres
     }
 
     /// Number of candidate pairs in the Verlet list.
@@ -200,75 +278,109 @@ impl World {
         self.neighbors.pairs.len()
     }
 
+    /// Threads the step uses: the current rayon pool's size, or 1 for worlds below
+    /// [`WorldConfig::parallel_min_spheres`].
+    fn wanted_team_size(&self) -> usize {
+        if self.spheres.pos.len() < self.config.parallel_min_spheres {
+            1
+        } else {
+            rayon::current_num_threads().max(1)
+        }
+    }
+
+    fn team(&mut self) -> Arc<Team> {
+        let n = self.wanted_team_size();
+        if let Some(t) = &self.team
+            && t.size() == n
+        {
+            return Arc::clone(t);
+        }
+        let t = Arc::new(Team::new(n).unwrap_or_else(|_| Team::single()));
+        self.team = Some(Arc::clone(&t));
+        t
+    }
+
     /// Re-lays storage after bodies or walls were added and rebuilds the neighbour list.
     fn refresh_layout(&mut self) {
-        let n = self.spheres.pos.len();
-        let slots = self.walls.len();
-        if slots != self.wall_slots || self.wall_history.len() != n * slots {
-            let mut history = vec![ContactHistory::default(); n * slots];
-            let old_n = self
-                .wall_history
-                .len()
-                .checked_div(self.wall_slots)
-                .unwrap_or(0);
-            for s in 0..old_n.min(n) {
-                for w in 0..self.wall_slots.min(slots) {
-                    history[s * slots + w] = self.wall_history[s * self.wall_slots + w];
-                }
-            }
-            self.wall_history = history;
-            self.wall_slots = slots;
-        }
-        // Wall indices only grow, so the bits of existing spheres stay valid; new spheres start clear.
-        self.wall_mask.resize(n, 0);
-        self.sphere_load.resize(n, SphereLoad::default());
         self.include = self
             .spheres
             .body
             .iter()
             .map(|&b| self.bodies.active[b as usize])
             .collect();
-        self.neighbors.rebuild(&self.spheres, &self.include);
-        self.pair_out
-            .resize(self.neighbors.pairs.len(), PairForces::default());
+        self.neighbors
+            .rebuild(&self.spheres, &self.include, &self.walls);
+        let m = self.neighbors.slots();
+        self.kin.resize(m, Kin::default());
+        self.load.resize(m, SphereLoad::default());
+        self.omega_unit = self.bodies.omega.iter().map(|&w| unit_or_zero(w)).collect();
+        self.shares.team_size = 0;
         self.dirty = false;
+    }
+
+    /// Recomputes the work shares when the layout or the team size changed.
+    fn refresh_shares(&mut self, size: usize) {
+        if self.shares.team_size == size {
+            return;
+        }
+        let counts = &self.bodies.sphere_count;
+        self.shares.bodies = balanced_ranges(self.bodies.len(), size, |b| 2 + counts[b] as u64);
+        let nl = &self.neighbors;
+        let walls_of = |a: usize| (nl.wall_row_start[a + 1] - nl.wall_row_start[a]) as u64;
+        self.shares.slots = balanced_ranges(nl.slots(), size, |a| 1 + walls_of(a));
+        let n_blocks = nl.blocks.len().saturating_sub(1);
+        for parity in 0..2 {
+            let phase: Vec<usize> = (parity..n_blocks).step_by(2).collect();
+            let pairs_of = |k: usize| {
+                let b = phase[k];
+                let (lo, hi) = (nl.blocks[b] as usize, nl.blocks[b + 1] as usize);
+                1 + (nl.row_start[hi] - nl.row_start[lo]) as u64
+            };
+            self.shares.blocks[parity] = balanced_ranges(phase.len(), size, pairs_of);
+        }
+        self.shares.team_size = size;
     }
 
     /// Advances the world by one time step.
     pub fn step(&mut self) {
+        let team = self.team();
         if self.dirty {
+            let t = Instant::now();
             self.refresh_layout();
+            self.times.neighbor += t.elapsed();
             if self.steps == 0 {
-                self.compute_contacts();
-                self.accumulate_and_kick(0.0);
+                self.compute_contacts(&team);
+                self.accumulate_and_kick(&team, 0.0);
             }
         }
         let dt = self.config.dt_s;
         let t0 = Instant::now();
-        self.kick_drift(dt);
+        self.kick_drift_place(&team, dt);
         for w in &mut self.walls {
             w.advance(dt);
         }
-        self.place_spheres();
-        let t1 = Instant::now();
+        self.times.integrate += t0.elapsed();
         self.apply_kill_plane();
-        if self.dirty || self.neighbors.needs_rebuild(&self.spheres, &self.include) {
+        if self.dirty || self.neighbors.walls_moved(&self.walls) {
+            let t = Instant::now();
             self.refresh_layout();
+            self.times.neighbor += t.elapsed();
         }
-        let t2 = Instant::now();
-        self.times.integrate += t1 - t0;
-        self.times.neighbor += t2 - t1;
-        self.compute_contacts();
+        self.compute_contacts(&team);
         let t3 = Instant::now();
-        self.accumulate_and_kick(dt);
+        self.accumulate_and_kick(&team, dt);
         self.times.accumulate += t3.elapsed();
         self.time_s += dt;
         self.steps += 1;
     }
 
-    fn kick_drift(&mut self, dt: f64) {
+    /// First half kick of v and L, drift of x, rotation of q, and the sphere elements placed (per body).
+    fn kick_drift_place(&mut self, team: &Team, dt: f64) {
+        self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let scheme = self.config.rotation;
+        let ranges = &self.shares.bodies;
+        let n_spheres = self.spheres.pos.len();
         let Bodies {
             pos,
             quat,
@@ -282,60 +394,74 @@ impl World {
             torque,
             active,
             sphere_count,
+            first_sphere,
             ..
         } = &mut self.bodies;
-        (pos, quat, vel, ang_mom, omega)
-            .into_par_iter()
-            .enumerate()
-            .with_min_len(512)
-            .for_each(|(b, (x, q, v, l, w))| {
-                if !active[b] {
-                    return;
-                }
-                *v += force[b] * (h * inv_mass[b]);
-                *l += torque[b] * h;
-                *x += *v * dt;
-                let inv = inv_inertia[b];
-                if inv.x == inv.y && inv.y == inv.z {
-                    // Isotropic: ω = L/I needs no orientation, and a lone sphere's orientation is invisible,
-                    // so only clumps carry theirs along.
-                    *w = *l * inv.x;
-                    if sphere_count[b] > 1 {
-                        *q = rotate_body(scheme, *q, *l, *w, inertia_kg_m2[b], dt);
-                    }
-                } else {
-                    let w_start = Bodies::omega_from(*q, inv, *l);
-                    *q = rotate_body(scheme, *q, *l, w_start, inertia_kg_m2[b], dt);
-                    *w = Bodies::omega_from(*q, inv, *l);
-                }
-            });
-    }
-
-    fn place_spheres(&mut self) {
-        let bodies = &self.bodies;
+        let sphere_start = |b: usize| first_sphere.get(b).map_or(n_spheres, |&f| f as usize);
+        let sphere_ranges: Vec<(usize, usize)> = ranges
+            .iter()
+            .map(|&(a, b)| (sphere_start(a), sphere_start(b)))
+            .collect();
         let Spheres {
-            body,
             offset,
-            pos,
-            vel,
+            pos: s_pos,
+            vel: s_vel,
             ..
         } = &mut self.spheres;
-        (pos, vel)
-            .into_par_iter()
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(s, (x, v))| {
-                let b = body[s] as usize;
-                let off = offset[s];
-                if off == DVec3::ZERO {
-                    *x = bodies.pos[b];
-                    *v = bodies.vel[b];
-                } else {
-                    let arm = bodies.quat[b] * off;
-                    *x = bodies.pos[b] + arm;
-                    *v = bodies.vel[b] + bodies.omega[b].cross(arm);
+        let mut parts = Vec::with_capacity(ranges.len());
+        for ((((((((x, q), v), l), w), wu), sx), sv), (&(b0, _), &(s0, _))) in
+            split_ranges(pos, ranges)
+                .into_iter()
+                .zip(split_ranges(quat, ranges))
+                .zip(split_ranges(vel, ranges))
+                .zip(split_ranges(ang_mom, ranges))
+                .zip(split_ranges(omega, ranges))
+                .zip(split_ranges(&mut self.omega_unit, ranges))
+                .zip(split_ranges(s_pos, &sphere_ranges))
+                .zip(split_ranges(s_vel, &sphere_ranges))
+                .zip(ranges.iter().zip(&sphere_ranges))
+        {
+            parts.push((b0, s0, x, q, v, l, w, wu, sx, sv));
+        }
+        let (first_sphere, sphere_count) = (&*first_sphere, &*sphere_count);
+        team.map_parts(parts, |(b0, s0, x, q, v, l, w, wu, sx, sv)| {
+            for k in 0..x.len() {
+                let b = b0 + k;
+                if !active[b] {
+                    continue;
                 }
-            });
+                v[k] += force[b] * (h * inv_mass[b]);
+                l[k] += torque[b] * h;
+                x[k] += v[k] * dt;
+                let inv = inv_inertia[b];
+                if inv.x == inv.y && inv.y == inv.z {
+                    // Isotropic: ω = L/I needs no orientation, and a lone sphere's orientation is
+                    // invisible, so only clumps carry theirs along.
+                    w[k] = l[k] * inv.x;
+                    if sphere_count[b] > 1 {
+                        q[k] = rotate_body(scheme, q[k], l[k], w[k], inertia_kg_m2[b], dt);
+                    }
+                } else {
+                    let w_start = Bodies::omega_from(q[k], inv, l[k]);
+                    q[k] = rotate_body(scheme, q[k], l[k], w_start, inertia_kg_m2[b], dt);
+                    w[k] = Bodies::omega_from(q[k], inv, l[k]);
+                }
+                wu[k] = unit_or_zero(w[k]);
+                let first = first_sphere[b] as usize;
+                for s in first..first + sphere_count[b] as usize {
+                    let off = offset[s];
+                    let i = s - s0;
+                    if off == DVec3::ZERO {
+                        sx[i] = x[k];
+                        sv[i] = v[k];
+                    } else {
+                        let arm = q[k] * off;
+                        sx[i] = x[k] + arm;
+                        sv[i] = v[k] + w[k].cross(arm);
+                    }
+                }
+            }
+        });
     }
 
     fn apply_kill_plane(&mut self) {
@@ -350,147 +476,194 @@ impl World {
         }
     }
 
-    #[inline(always)]
-    fn side(bodies: &Bodies, spheres: &Spheres, s: usize) -> ContactSide {
-        let b = spheres.body[s] as usize;
-        ContactSide {
-            pos: spheres.pos[s],
-            vel: spheres.vel[s],
-            omega: bodies.omega[b],
-            radius_m: spheres.radius_m[s],
-            body_mass_kg: bodies.mass_kg[b],
-            body_com: bodies.pos[b],
-        }
-    }
-
-    fn compute_contacts(&mut self) {
-        let t0 = Instant::now();
+    /// Gathers the sphere states in slot order and evaluates the sphere–wall contacts, which start each
+    /// slot's load. Returns the wall contact count and whether a sphere moved far enough to need a rebuild.
+    fn gather_and_walls(&mut self, team: &Team) -> (usize, bool) {
+        self.refresh_shares(team.size());
         let dt = self.config.dt_s;
         let model = self.config.model;
         let n_mat = self.table.len();
         let dense = &self.dense;
         let bodies = &self.bodies;
+        let omega_unit = &self.omega_unit;
         let spheres = &self.spheres;
-        // Each pair yields (contacts, worst overlap fraction, pair index); max with an index tie-break is
-        // independent of how rayon splits the work.
-        let (contacts, worst) = self
-            .neighbors
-            .pairs
-            .par_iter()
-            .zip(self.neighbors.history.par_iter_mut())
-            .zip(self.pair_out.par_iter_mut())
-            .enumerate()
-            .with_min_len(1024)
-            .map(|(k, ((pair, history), out))| {
-                let (i, j) = (pair[0] as usize, pair[1] as usize);
-                let a = Self::side(bodies, spheres, i);
-                let b = Self::side(bodies, spheres, j);
-                match sphere_sphere(&a, &b) {
-                    Some(mut scratch) => {
-                        let p = &dense
-                            [spheres.material[i] as usize * n_mat + spheres.material[j] as usize];
-                        let frac = scratch.delta_n_m / a.radius_m.min(b.radius_m);
-                        *out = model.evaluate(p, &mut scratch, history, dt);
-                        (1usize, (frac, k))
-                    }
-                    None => {
-                        *history = ContactHistory::default();
-                        *out = PairForces::default();
-                        (0, (0.0, usize::MAX))
-                    }
+        let walls = &self.walls;
+        let nl = &mut self.neighbors;
+        let limit_sq = nl.rebuild_limit_sq();
+        let ranges = &self.shares.slots;
+        let wall_ranges: Vec<(usize, usize)> = ranges
+            .iter()
+            .map(|&(a, b)| (nl.wall_row_start[a] as usize, nl.wall_row_start[b] as usize))
+            .collect();
+        let (sphere_of_slot, wall_pairs, wall_row_start, pos_at_build) = (
+            &nl.sphere_of_slot,
+            &nl.wall_pairs,
+            &nl.wall_row_start,
+            &nl.pos_at_build,
+        );
+        let parts: Vec<_> = split_ranges(&mut self.kin, ranges)
+            .into_iter()
+            .zip(split_ranges(&mut self.load, ranges))
+            .zip(split_ranges(&mut nl.wall_history, &wall_ranges))
+            .zip(ranges.iter().zip(&wall_ranges))
+            .map(|(((k, l), h), (&(a0, _), &(c0, _)))| (a0, c0, k, l, h))
+            .collect();
+        let results = team.map_parts(parts, |(a0, c0, kin, load, history)| {
+            let mut contacts = 0usize;
+            let mut moved = false;
+            for k in 0..kin.len() {
+                let a = a0 + k;
+                let s = sphere_of_slot[a] as usize;
+                let b = spheres.body[s] as usize;
+                let x = spheres.pos[s];
+                kin[k] = Kin {
+                    pos: x,
+                    radius_m: spheres.radius_m[s],
+                    vel: spheres.vel[s],
+                    body_mass_kg: bodies.mass_kg[b],
+                    omega: bodies.omega[b],
+                    omega_unit: omega_unit[b],
+                    body_com: bodies.pos[b],
+                    material: spheres.material[s] as u32,
+                };
+                moved |= (x - pos_at_build[a]).length_squared() > limit_sq;
+                let mut acc = SphereLoad::default();
+                let (c_lo, c_hi) = (wall_row_start[a] as usize, wall_row_start[a + 1] as usize);
+                for c in c_lo..c_hi {
+                    let wall = &walls[wall_pairs[c][1] as usize];
+                    let h = &mut history[c - c0];
+                    let side = kin[k].side();
+                    let scratch = match wall.touch(x, side.radius_m) {
+                        Some(WallTouch::Plane(normal, delta)) => Some(sphere_wall_with_normal(
+                            &side,
+                            normal,
+                            delta,
+                            wall.velocity_m_s,
+                        )),
+                        Some(WallTouch::Point(p)) => sphere_wall(&side, p, wall.velocity_m_s),
+                        None => None,
+                    };
+                    let Some(mut scratch) = scratch else {
+                        *h = ContactHistory::default();
+                        continue;
+                    };
+                    let p = &dense[kin[k].material as usize * n_mat + wall.material as usize];
+                    let f = model.evaluate(p, &mut scratch, h, dt);
+                    acc.force += f.force_i;
+                    acc.torque += f.torque_i;
+                    acc.roll += f.roll_i;
+                    contacts += 1;
                 }
-            })
-            .reduce(
-                || (0, (0.0, usize::MAX)),
-                |a, b| (a.0 + b.0, worse(a.1, b.1)),
-            );
+                load[k] = acc;
+            }
+            (contacts, moved)
+        });
+        results
+            .iter()
+            .fold((0, false), |(c, m), &(rc, rm)| (c + rc, m || rm))
+    }
+
+    fn compute_contacts(&mut self, team: &Team) {
+        let t0 = Instant::now();
+        let (mut wall_contacts, moved) = self.gather_and_walls(team);
+        let mut t1 = Instant::now();
+        if moved {
+            self.refresh_layout();
+            let t = Instant::now();
+            self.times.neighbor += t - t1;
+            wall_contacts = self.gather_and_walls(team).0;
+            t1 = Instant::now();
+            self.times.walls += t1 - t;
+        }
+        self.times.walls += if moved { Duration::ZERO } else { t1 - t0 };
+        self.last_wall_contacts = wall_contacts;
+
+        let mut contacts = 0;
+        let mut worst = (0.0, usize::MAX);
+        for parity in 0..2 {
+            let (c, w) = self.pair_phase(team, parity);
+            contacts += c;
+            worst = worse(worst, w);
+        }
         self.last_pair_contacts = contacts;
         self.worst_pair_overlap = worst;
-        let t1 = Instant::now();
-        self.times.pairs += t1 - t0;
+        self.times.pairs += t1.elapsed();
+    }
 
-        let walls = &self.walls;
-        let slots = self.wall_slots;
-        let include = &self.include;
-        self.last_wall_contacts = if slots == 0 {
-            self.sphere_load
-                .iter_mut()
-                .for_each(|l| *l = SphereLoad::default());
-            0
-        } else {
-            self.wall_history
-                .par_chunks_mut(slots)
-                .zip(self.wall_mask.par_iter_mut())
-                .zip(self.sphere_load.par_iter_mut())
-                .enumerate()
-                .with_min_len(512)
-                .map(|(s, ((history, mask), load))| {
-                    *load = SphereLoad::default();
-                    if !include[s] {
-                        return 0usize;
-                    }
-                    let (x, r) = (spheres.pos[s], spheres.radius_m[s]);
-                    let mut side = None;
-                    let mut count = 0;
-                    for (w, wall) in walls.iter().enumerate() {
-                        // Bit w of the mask says whether history slot w holds anything; walls past the
-                        // 64th are always treated as possibly holding history.
-                        let bit = if w < 64 { 1u64 << w } else { 0 };
-                        let touch = wall.touch(x, r);
-                        let side = match touch {
-                            Some(_) => *side.get_or_insert_with(|| Self::side(bodies, spheres, s)),
-                            None => {
-                                if *mask & bit != 0 || bit == 0 {
-                                    history[w] = ContactHistory::default();
-                                    *mask &= !bit;
-                                }
-                                continue;
-                            }
-                        };
-                        let scratch = match touch {
-                            Some(WallTouch::Plane(normal, delta)) => Some(sphere_wall_with_normal(
-                                &side,
-                                normal,
-                                delta,
-                                wall.velocity_m_s,
-                            )),
-                            Some(WallTouch::Point(p)) => sphere_wall(&side, p, wall.velocity_m_s),
-                            None => None,
-                        };
-                        let Some(mut scratch) = scratch else {
-                            if *mask & bit != 0 || bit == 0 {
-                                history[w] = ContactHistory::default();
-                                *mask &= !bit;
-                            }
-                            continue;
-                        };
-                        let p =
-                            &dense[spheres.material[s] as usize * n_mat + wall.material as usize];
-                        let f = model.evaluate(p, &mut scratch, &mut history[w], dt);
-                        *mask |= bit;
-                        load.force += f.force_i;
-                        load.torque += f.torque_i;
-                        load.roll += f.roll_i;
-                        count += 1;
-                    }
-                    count
-                })
-                .sum()
-        };
-        self.times.walls += t1.elapsed();
+    /// Sphere–sphere contacts of the even (`parity` 0) or odd blocks, summed straight into the slot loads.
+    fn pair_phase(&mut self, team: &Team, parity: usize) -> (usize, (f64, usize)) {
+        let dt = self.config.dt_s;
+        let model = self.config.model;
+        let n_mat = self.table.len();
+        let dense = &self.dense;
+        let kin = &self.kin;
+        let nl = &mut self.neighbors;
+        let m = nl.sphere_of_slot.len();
+        let n_blocks = nl.blocks.len().saturating_sub(1);
+        let bound = |k: usize| nl.blocks.get(k).map_or(m, |&b| b as usize);
+        let phase: Vec<usize> = (parity..n_blocks).step_by(2).collect();
+        let pair_ranges: Vec<(usize, usize)> = phase
+            .iter()
+            .map(|&k| {
+                (
+                    nl.row_start[bound(k)] as usize,
+                    nl.row_start[bound(k + 1)] as usize,
+                )
+            })
+            .collect();
+        let load_ranges: Vec<(usize, usize)> = phase
+            .iter()
+            .map(|&k| (bound(k), bound(k + 2).min(m)))
+            .collect();
+        let pairs = &nl.pairs;
+        let mut blocks: Vec<PairBlock<'_>> = split_ranges(&mut nl.history, &pair_ranges)
+            .into_iter()
+            .zip(split_ranges(&mut self.load, &load_ranges))
+            .zip(pair_ranges.iter().zip(&load_ranges))
+            .map(|((history, load), (&(p0, p1), &(l0, _)))| PairBlock {
+                first_pair: p0,
+                pairs: &pairs[p0..p1],
+                history,
+                load_base: l0,
+                load,
+            })
+            .collect();
+        let mut parts: Vec<Vec<PairBlock<'_>>> = Vec::with_capacity(team.size());
+        for &(lo, hi) in self.shares.blocks[parity].iter().rev() {
+            let tail = blocks.split_off(lo.min(blocks.len()));
+            debug_assert_eq!(tail.len(), hi - lo);
+            parts.push(tail);
+        }
+        parts.reverse();
+        let results = team.map_parts(parts, |blocks| {
+            let mut contacts = 0usize;
+            let mut worst = (0.0, usize::MAX);
+            for block in blocks {
+                let (c, w) = pair_block(block, kin, dense, n_mat, &model, dt);
+                contacts += c;
+                worst = worse(worst, w);
+            }
+            (contacts, worst)
+        });
+        results
+            .iter()
+            .fold((0, (0.0, usize::MAX)), |(c, w), &(rc, rw)| {
+                (c + rc, worse(w, rw))
+            })
     }
 
     /// Sums contact loads onto bodies in a fixed order, adds gravity and applied forces, applies the
     /// rolling limiter, and (for dt > 0) performs the second half kick.
-    fn accumulate_and_kick(&mut self, dt: f64) {
+    fn accumulate_and_kick(&mut self, team: &Team, dt: f64) {
+        self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let gravity = self.config.gravity_m_s2;
         let limiter = self.config.rolling_limiter;
         let step_dt = self.config.dt_s;
         let spheres = &self.spheres;
-        let load = &self.sphere_load;
-        let nl = &self.neighbors;
-        let out = &self.pair_out;
+        let load = &self.load;
+        let slot_of_sphere = &self.neighbors.slot_of_sphere;
+        let ranges = &self.shares.bodies;
         let Bodies {
             pos,
             quat,
@@ -509,54 +682,95 @@ impl World {
             active,
             ..
         } = &mut self.bodies;
-        (force, torque, vel, ang_mom, omega)
-            .into_par_iter()
-            .enumerate()
-            .with_min_len(512)
-            .for_each(|(b, (f_out, t_out, v, l, w))| {
+        let parts: Vec<_> = split_ranges(force, ranges)
+            .into_iter()
+            .zip(split_ranges(torque, ranges))
+            .zip(split_ranges(vel, ranges))
+            .zip(split_ranges(ang_mom, ranges))
+            .zip(split_ranges(omega, ranges))
+            .zip(ranges)
+            .map(|(((((f, t), v), l), w), &(b0, _))| (b0, f, t, v, l, w))
+            .collect();
+        let (pos, quat) = (&*pos, &*quat);
+        team.map_parts(parts, |(b0, f_out, t_out, v, l, w)| {
+            for k in 0..f_out.len() {
+                let b = b0 + k;
                 if !active[b] {
-                    *f_out = DVec3::ZERO;
-                    *t_out = DVec3::ZERO;
-                    return;
+                    f_out[k] = DVec3::ZERO;
+                    t_out[k] = DVec3::ZERO;
+                    continue;
                 }
                 let mut f = DVec3::ZERO;
                 let mut t = DVec3::ZERO;
                 let mut roll = DVec3::ZERO;
                 let first = first_sphere[b] as usize;
                 for s in first..first + sphere_count[b] as usize {
-                    let mut fs = load[s].force;
-                    let mut ts = load[s].torque;
-                    roll += load[s].roll;
-                    for k in nl.row_start[s] as usize..nl.row_start[s + 1] as usize {
-                        let p = &out[k];
-                        fs += p.force_i;
-                        ts += p.torque_i;
-                        roll += p.roll_i;
-                    }
-                    for &k in &nl.col_pairs[nl.col_start[s] as usize..nl.col_start[s + 1] as usize]
-                    {
-                        let p = &out[k as usize];
-                        fs -= p.force_i;
-                        ts += p.torque_j;
-                        roll += p.roll_j;
-                    }
-                    f += fs;
-                    t += (spheres.pos[s] - pos[b]).cross(fs) + ts;
+                    let Some(acc) = load.get(slot_of_sphere[s] as usize) else {
+                        continue;
+                    };
+                    roll += acc.roll;
+                    f += acc.force;
+                    t += (spheres.pos[s] - pos[b]).cross(acc.force) + acc.torque;
                 }
                 if let Some(lim) = limiter {
-                    roll = limit_rolling(roll, *w, quat[b], inertia_kg_m2[b], step_dt, lim);
+                    roll = limit_rolling(roll, w[k], quat[b], inertia_kg_m2[b], step_dt, lim);
                 }
                 f += gravity * mass_kg[b] + applied_force[b];
                 t += roll;
-                *f_out = f;
-                *t_out = t;
+                f_out[k] = f;
+                t_out[k] = t;
                 if dt > 0.0 {
-                    *v += f * (h * inv_mass[b]);
-                    *l += t * h;
-                    *w = Bodies::omega_from(quat[b], inv_inertia[b], *l);
+                    v[k] += f * (h * inv_mass[b]);
+                    l[k] += t * h;
+                    w[k] = Bodies::omega_from(quat[b], inv_inertia[b], l[k]);
                 }
-            });
+            }
+        });
     }
+}
+
+/// The contacts of one block, in pair order, each added to both slots' loads.
+fn pair_block(
+    block: PairBlock<'_>,
+    kin: &[Kin],
+    dense: &[PairParams],
+    n_mat: usize,
+    model: &ContactModel,
+    dt: f64,
+) -> (usize, (f64, usize)) {
+    let PairBlock {
+        first_pair,
+        pairs,
+        history,
+        load_base,
+        load,
+    } = block;
+    let mut contacts = 0usize;
+    let mut worst = (0.0, usize::MAX);
+    for (k, (pair, h)) in pairs.iter().zip(history.iter_mut()).enumerate() {
+        let (a, b) = (pair[0] as usize, pair[1] as usize);
+        let (ka, kb) = (&kin[a], &kin[b]);
+        let Some(mut scratch) = sphere_sphere(&ka.side(), &kb.side()) else {
+            *h = ContactHistory::default();
+            continue;
+        };
+        let p = &dense[ka.material as usize * n_mat + kb.material as usize];
+        let frac = scratch.delta_n_m / ka.radius_m.min(kb.radius_m);
+        if frac > worst.0 {
+            worst = (frac, first_pair + k);
+        }
+        let f = model.evaluate(p, &mut scratch, h, dt);
+        let la = &mut load[a - load_base];
+        la.force += f.force_i;
+        la.torque += f.torque_i;
+        la.roll += f.roll_i;
+        let lb = &mut load[b - load_base];
+        lb.force -= f.force_i;
+        lb.torque += f.torque_j;
+        lb.roll += f.roll_j;
+        contacts += 1;
+    }
+    (contacts, worst)
 }
 
 /// The larger overlap fraction; equal fractions go to the lower pair index (deterministic reductions).

@@ -26,6 +26,8 @@ pub struct ContactSide {
     pub vel: DVec3,
     /// Angular velocity of the owning body, rad/s.
     pub omega: DVec3,
+    /// ω/|ω| of the owning body (zero when ω = 0), computed once per body and step for the rolling stage.
+    pub omega_unit: DVec3,
     /// Sphere-element radius, m.
     pub radius_m: f64,
     /// Mass of the whole owning body (clump), kg: m* uses parent masses (physics.md §1.2).
@@ -65,6 +67,10 @@ pub struct ContactScratch {
     pub omega_i: DVec3,
     /// See `omega_i`.
     pub omega_j: DVec3,
+    /// Unit angular velocities ω/|ω| of the two bodies (zero for ω = 0 or a wall).
+    pub omega_unit_i: DVec3,
+    /// See `omega_unit_i`.
+    pub omega_unit_j: DVec3,
     /// Contact point minus each body's centre of mass, m.
     pub com_to_contact_i: DVec3,
     /// See `com_to_contact_i`.
@@ -91,6 +97,17 @@ pub struct ContactHistory {
     pub shear_m: DVec3,
     /// EPSD rolling spring torque, N·m.
     pub roll_torque_nm: DVec3,
+}
+
+/// ω/|ω|, zero for ω = 0 (the CDT torque direction of the EDEM variant).
+#[inline]
+pub fn unit_or_zero(omega: DVec3) -> DVec3 {
+    let norm_sq = omega.length_squared();
+    if norm_sq == 0.0 {
+        DVec3::ZERO
+    } else {
+        omega / norm_sq.sqrt()
+    }
 }
 
 /// Forces and torques of one contact.
@@ -198,6 +215,8 @@ pub fn sphere_sphere(i: &ContactSide, j: &ContactSide) -> Option<ContactScratch>
         mass_j_kg: j.body_mass_kg,
         omega_i: i.omega,
         omega_j: j.omega,
+        omega_unit_i: i.omega_unit,
+        omega_unit_j: j.omega_unit,
         com_to_contact_i: contact - i.body_com,
         com_to_contact_j: contact - j.body_com,
         is_wall: false,
@@ -247,6 +266,8 @@ pub fn sphere_wall_with_normal(
         mass_j_kg: f64::INFINITY,
         omega_i: i.omega,
         omega_j: DVec3::ZERO,
+        omega_unit_i: i.omega_unit,
+        omega_unit_j: DVec3::ZERO,
         com_to_contact_i: i.pos - lever_i * en - i.body_com,
         com_to_contact_j: DVec3::ZERO,
         is_wall: true,

@@ -126,11 +126,12 @@ impl RollingModel {
 /// ω/|ω|, with the normal component removed afterwards when asked; zero for ω = 0.
 #[inline]
 fn direction(omega: DVec3, en: DVec3, remove_torsion: bool) -> DVec3 {
-    let norm_sq = omega.length_squared();
-    if norm_sq == 0.0 {
-        return DVec3::ZERO;
-    }
-    let unit = omega / norm_sq.sqrt();
+    without_torsion(super::unit_or_zero(omega), en, remove_torsion)
+}
+
+/// A unit direction with its normal component removed when asked (LIGGGHTS `torsionTorque off`).
+#[inline]
+fn without_torsion(unit: DVec3, en: DVec3, remove_torsion: bool) -> DVec3 {
     if remove_torsion {
         unit - unit.dot(en) * en
     } else {
@@ -159,11 +160,12 @@ fn cdt(o: &CdtOptions, p: &PairParams, s: &ContactScratch) -> (DVec3, DVec3) {
     let scale = p.rolling_friction * force;
     match o.omega {
         RollingOmega::Own => {
-            let roll_i = -scale * arm_i * direction(s.omega_i, s.en, o.remove_torsion);
+            // Each body's ω̂ comes precomputed with the contact sides (one per body and step).
+            let roll_i = -scale * arm_i * without_torsion(s.omega_unit_i, s.en, o.remove_torsion);
             let roll_j = if s.is_wall {
                 DVec3::ZERO
             } else {
-                -scale * arm_j * direction(s.omega_j, s.en, o.remove_torsion)
+                -scale * arm_j * without_torsion(s.omega_unit_j, s.en, o.remove_torsion)
             };
             (roll_i, roll_j)
         }
