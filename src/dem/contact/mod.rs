@@ -152,7 +152,7 @@ impl ContactModel {
     }
 
     /// Runs the stages in order on one contact and returns its forces.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(
         &self,
         params: &PairParams,
@@ -182,7 +182,7 @@ impl ContactModel {
 ///
 /// d = x_i − x_j, δn = R_i + R_j − |d|, en = d/|d|, c = R − δn/2,
 /// v_tr = v_t − (c_i ω_i + c_j ω_j) × en (physics.md §1.1).
-#[inline]
+#[inline(always)]
 pub fn sphere_sphere(i: &ContactSide, j: &ContactSide) -> Option<ContactScratch> {
     let d = i.pos - j.pos;
     let sum_r = i.radius_m + j.radius_m;

@@ -20,7 +20,7 @@ pub struct HertzNormal;
 
 impl HertzNormal {
     /// Fills `kn_n_m`, `fn_elastic_n`, `fn_total_n` and `sqrt_r_delta` of the scratch.
-    #[inline]
+    #[inline(always)]
     pub fn apply(&self, p: &PairParams, s: &mut ContactScratch) {
         let sqrt_r_delta = (s.r_eff_m * s.delta_n_m).sqrt();
         let sn = 2.0 * p.e_eff_pa * sqrt_r_delta;

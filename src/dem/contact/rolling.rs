@@ -107,7 +107,7 @@ impl Default for RollingModel {
 
 impl RollingModel {
     /// Returns the rolling torques on (i, j), N·m; `spring` is the EPSD torque history.
-    #[inline]
+    #[inline(always)]
     pub fn apply(
         &self,
         p: &PairParams,
@@ -130,7 +130,7 @@ fn direction(omega: DVec3, en: DVec3, remove_torsion: bool) -> DVec3 {
 }
 
 /// A unit direction with its normal component removed when asked (LIGGGHTS `torsionTorque off`).
-#[inline]
+#[inline(always)]
 fn without_torsion(unit: DVec3, en: DVec3, remove_torsion: bool) -> DVec3 {
     if remove_torsion {
         unit - unit.dot(en) * en
@@ -143,7 +143,7 @@ fn without_torsion(unit: DVec3, en: DVec3, remove_torsion: bool) -> DVec3 {
 ///
 /// F is |F_n,total| or k_n δn, R_b the chosen lever arm (m); source: EDEM standard rolling friction page,
 /// LIGGGHTS `rolling_model_cdt.h` (physics.md §1.5).
-#[inline]
+#[inline(always)]
 fn cdt(o: &CdtOptions, p: &PairParams, s: &ContactScratch) -> (DVec3, DVec3) {
     if p.rolling_friction == 0.0 {
         return (DVec3::ZERO, DVec3::ZERO);

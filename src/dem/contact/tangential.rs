@@ -34,7 +34,7 @@ pub struct MindlinTangential {
 
 impl MindlinTangential {
     /// Updates the spring `shear` and returns the tangential force on i, N.
-    #[inline]
+    #[inline(always)]
     pub fn apply(&self, p: &PairParams, s: &ContactScratch, shear: &mut DVec3, dt_s: f64) -> DVec3 {
         let mut spring = *shear + s.vtr_m_s * dt_s;
         spring -= spring.dot(s.en) * s.en;
