@@ -18,6 +18,9 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+/// How long a waiting thread spins before it starts yielding its core now and then.
+const YIELD_AFTER: Duration = Duration::from_micros(200);
+
 /// How long an idle worker spins before it sleeps.
 pub const SPIN_BEFORE_SLEEP: Duration = Duration::from_millis(5);
 
@@ -186,10 +189,13 @@ struct WaitForWorkers<'a>(&'a Shared);
 
 impl Drop for WaitForWorkers<'_> {
     fn drop(&mut self) {
+        // Pure spinning first: a yield is a system call that costs microseconds on a VM, as long as a
+        // whole short phase. Yield only when the wait gets long (an over-subscribed machine).
+        let start = Instant::now();
         let mut spins = 0u32;
         while self.0.pending.load(Ordering::Acquire) != 0 {
             spins = spins.wrapping_add(1);
-            if spins % 64 == 0 {
+            if spins % 256 == 0 && start.elapsed() > YIELD_AFTER {
                 std::thread::yield_now();
             } else {
                 std::hint::spin_loop();
@@ -219,7 +225,7 @@ fn worker_loop(shared: &Shared, w: usize) {
                 break;
             }
             spins = spins.wrapping_add(1);
-            if spins % 256 == 0 {
+            if spins % 256 == 0 && start.elapsed() > YIELD_AFTER {
                 std::thread::yield_now();
                 if start.elapsed() > SPIN_BEFORE_SLEEP {
                     let guard = shared
@@ -352,5 +358,39 @@ mod tests {
             assert_eq!(w[0].1, w[1].0);
         }
         assert_eq!(balanced_ranges(0, 2, |_| 1), vec![(0, 0), (0, 0)]);
+    }
+}
+
+#[cfg(test)]
+mod latency {
+    use super::*;
+
+    /// Prints the round-trip cost of an empty job (run by hand: `--ignored --nocapture`).
+    #[test]
+    #[ignore]
+    fn empty_job_round_trip() {
+        let team = Team::new(2).expect("spawn");
+        let hits = AtomicUsize::new(0);
+        for gap_us in [0u64, 20, 100] {
+            let n = 20_000;
+            let t = Instant::now();
+            for _ in 0..n {
+                let s = Instant::now();
+                while s.elapsed() < Duration::from_micros(gap_us) {}
+                team.run(|_| {
+                    hits.fetch_add(1, Ordering::Relaxed);
+                });
+            }
+            let per = t.elapsed().as_secs_f64() * 1e6 / n as f64 - gap_us as f64;
+            println!("gap {gap_us} us: {per:.2} us per job");
+            let t = Instant::now();
+            for _ in 0..n {
+                let s = Instant::now();
+                while s.elapsed() < Duration::from_micros(gap_us) {}
+                let _ = team.map_parts(vec![1u32, 2], |x| x + 1);
+            }
+            let per = t.elapsed().as_secs_f64() * 1e6 / n as f64 - gap_us as f64;
+            println!("gap {gap_us} us: {per:.2} us per map_parts");
+        }
     }
 }

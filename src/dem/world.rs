@@ -18,7 +18,7 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::DVec3;
+use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
@@ -178,6 +178,8 @@ pub struct World {
     load: Vec<SphereLoad>,
     /// ω/|ω| per body, set with ω in the first phase.
     omega_unit: Vec<DVec3>,
+    /// World-frame inverse inertia tensor per body, set with the orientation in the first phase.
+    inv_inertia_world: Vec<DMat3>,
     include: Vec<bool>,
     dense: Vec<PairParams>,
     shares: Shares,
@@ -230,6 +232,7 @@ impl World {
             kin: Vec::new(),
             load: Vec::new(),
             omega_unit: Vec::new(),
+            inv_inertia_world: Vec::new(),
             include: Vec::new(),
             dense,
             shares: Shares::default(),
@@ -314,6 +317,9 @@ impl World {
         self.kin.resize(m, Kin::default());
         self.load.resize(m, SphereLoad::default());
         self.omega_unit = self.bodies.omega.iter().map(|&w| unit_or_zero(w)).collect();
+        self.inv_inertia_world = (self.bodies.quat.iter().zip(&self.bodies.inv_inertia))
+            .map(|(&q, &inv)| world_inverse_inertia(q, inv))
+            .collect();
         self.shares.team_size = 0;
         self.dirty = false;
     }
@@ -409,7 +415,7 @@ impl World {
             ..
         } = &mut self.spheres;
         let mut parts = Vec::with_capacity(ranges.len());
-        for ((((((((x, q), v), l), w), wu), sx), sv), (&(b0, _), &(s0, _))) in
+        for (((((((((x, q), v), l), w), wu), iw), sx), sv), (&(b0, _), &(s0, _))) in
             split_ranges(pos, ranges)
                 .into_iter()
                 .zip(split_ranges(quat, ranges))
@@ -417,14 +423,15 @@ impl World {
                 .zip(split_ranges(ang_mom, ranges))
                 .zip(split_ranges(omega, ranges))
                 .zip(split_ranges(&mut self.omega_unit, ranges))
+                .zip(split_ranges(&mut self.inv_inertia_world, ranges))
                 .zip(split_ranges(s_pos, &sphere_ranges))
                 .zip(split_ranges(s_vel, &sphere_ranges))
                 .zip(ranges.iter().zip(&sphere_ranges))
         {
-            parts.push((b0, s0, x, q, v, l, w, wu, sx, sv));
+            parts.push((b0, s0, x, q, v, l, w, wu, iw, sx, sv));
         }
         let (first_sphere, sphere_count) = (&*first_sphere, &*sphere_count);
-        team.map_parts(parts, |(b0, s0, x, q, v, l, w, wu, sx, sv)| {
+        team.map_parts(parts, |(b0, s0, x, q, v, l, w, wu, iw, sx, sv)| {
             for k in 0..x.len() {
                 let b = b0 + k;
                 if !active[b] {
@@ -434,30 +441,38 @@ impl World {
                 l[k] += torque[b] * h;
                 x[k] += v[k] * dt;
                 let inv = inv_inertia[b];
+                let clump = sphere_count[b] > 1;
                 if inv.x == inv.y && inv.y == inv.z {
                     // Isotropic: ω = L/I needs no orientation, and a lone sphere's orientation is
                     // invisible, so only clumps carry theirs along.
                     w[k] = l[k] * inv.x;
-                    if sphere_count[b] > 1 {
+                    if clump {
                         q[k] = rotate_body(scheme, q[k], l[k], w[k], inertia_kg_m2[b], dt);
                     }
                 } else {
-                    let w_start = Bodies::omega_from(q[k], inv, l[k]);
+                    // ω = I_world⁻¹ L with I_world⁻¹ = A diag(1/I) Aᵀ built once per orientation: one
+                    // matrix serves the start of this rotation, its end and the second kick.
+                    let w_start = iw[k] * l[k];
                     q[k] = rotate_body(scheme, q[k], l[k], w_start, inertia_kg_m2[b], dt);
-                    w[k] = Bodies::omega_from(q[k], inv, l[k]);
+                    iw[k] = world_inverse_inertia(q[k], inv);
+                    w[k] = iw[k] * l[k];
                 }
                 wu[k] = unit_or_zero(w[k]);
                 let first = first_sphere[b] as usize;
-                for s in first..first + sphere_count[b] as usize {
-                    let off = offset[s];
-                    let i = s - s0;
-                    if off == DVec3::ZERO {
-                        sx[i] = x[k];
-                        sv[i] = v[k];
-                    } else {
-                        let arm = q[k] * off;
-                        sx[i] = x[k] + arm;
-                        sv[i] = v[k] + w[k].cross(arm);
+                let spheres = first..first + sphere_count[b] as usize;
+                if clump {
+                    // One rotation matrix per body places all its spheres (cheaper than a quaternion
+                    // rotation per sphere).
+                    let a = DMat3::from_quat(q[k]);
+                    for s in spheres {
+                        let arm = a * offset[s];
+                        sx[s - s0] = x[k] + arm;
+                        sv[s - s0] = v[k] + w[k].cross(arm);
+                    }
+                } else {
+                    for s in spheres {
+                        sx[s - s0] = x[k];
+                        sv[s - s0] = v[k];
                     }
                 }
             }
@@ -663,6 +678,7 @@ impl World {
         let spheres = &self.spheres;
         let load = &self.load;
         let slot_of_sphere = &self.neighbors.slot_of_sphere;
+        let inv_inertia_world = &self.inv_inertia_world;
         let ranges = &self.shares.bodies;
         let Bodies {
             pos,
@@ -722,7 +738,12 @@ impl World {
                 if dt > 0.0 {
                     v[k] += f * (h * inv_mass[b]);
                     l[k] += t * h;
-                    w[k] = Bodies::omega_from(quat[b], inv_inertia[b], l[k]);
+                    let inv = inv_inertia[b];
+                    w[k] = if inv.x == inv.y && inv.y == inv.z {
+                        l[k] * inv.x
+                    } else {
+                        inv_inertia_world[b] * l[k]
+                    };
                 }
             }
         });
@@ -771,6 +792,12 @@ fn pair_block(
         contacts += 1;
     }
     (contacts, worst)
+}
+
+/// A diag(1/I) Aᵀ, the inverse inertia tensor in the world frame (A = the body's rotation), 1/(kg·m²).
+fn world_inverse_inertia(q: DQuat, inv_inertia: DVec3) -> DMat3 {
+    let a = DMat3::from_quat(q);
+    a * DMat3::from_diagonal(inv_inertia) * a.transpose()
 }
 
 /// The larger overlap fraction; equal fractions go to the lower pair index (deterministic reductions).
