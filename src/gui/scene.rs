@@ -3,6 +3,8 @@
 //!
 //! The spheres are rasterised on the CPU into one texture, and only when the frame, the camera or the size
 //! changes: thousands of anti-aliased circles are too slow to tessellate every frame on a software GL.
+//! While the camera moves the texture is drawn at half resolution (a quarter of the pixels to shade and
+//! upload), and at full resolution again as soon as the camera rests.
 
 use eframe::egui::{self, Color32, Pos2, Stroke, Vec2};
 use glam::Vec3;
@@ -53,7 +55,7 @@ impl Camera {
 /// The rasterised spheres of the last drawn frame.
 #[derive(Default)]
 pub struct SceneCache {
-    key: Option<(u64, [u32; 3], ColourBy, [u32; 2])>,
+    key: Option<(u64, [u32; 3], ColourBy, [u32; 2], bool)>,
     texture: Option<egui::TextureHandle>,
 }
 
@@ -134,18 +136,22 @@ pub fn show(
     for k in 0..4 {
         line(corners[k], corners[(k + 1) % 4], Color32::from_gray(110));
     }
+    let view = [
+        camera.yaw.to_bits(),
+        camera.pitch.to_bits(),
+        camera.zoom.to_bits(),
+    ];
+    let moving = cache.key.is_some_and(|k| k.1 != view);
     let key = (
         frame.time_s.to_bits(),
-        [
-            camera.yaw.to_bits(),
-            camera.pitch.to_bits(),
-            camera.zoom.to_bits(),
-        ],
+        view,
         colour,
         [rect.width() as u32, rect.height() as u32],
+        moving,
     );
     if cache.key != Some(key) {
-        let image = rasterise(header, frame, previous, colour, rect, &proj);
+        let resolution = if moving { 0.5 } else { 1.0 };
+        let image = rasterise(header, frame, previous, colour, rect, &proj, resolution);
         cache.texture = Some(
             ui.ctx()
                 .load_texture("scene", image, egui::TextureOptions::LINEAR),
@@ -187,7 +193,8 @@ pub fn show(
     );
 }
 
-/// Paints shaded discs back to front into an image the size of `rect` (transparent elsewhere).
+/// Paints shaded discs back to front into an image covering `rect` at `resolution` pixels per point
+/// (transparent elsewhere).
 fn rasterise(
     header: &Header,
     frame: &Frame,
@@ -195,10 +202,11 @@ fn rasterise(
     colour: ColourBy,
     rect: egui::Rect,
     proj: &Projection,
+    resolution: f32,
 ) -> egui::ColorImage {
     let (w, h) = (
-        rect.width().max(1.0) as usize,
-        rect.height().max(1.0) as usize,
+        (rect.width() * resolution).max(1.0) as usize,
+        (rect.height() * resolution).max(1.0) as usize,
     );
     let mut pixels = vec![Color32::TRANSPARENT; w * h];
     let mut v_max = 0.05f32;
@@ -238,7 +246,11 @@ fn rasterise(
     }
     discs.sort_by(|a, b| b.0.total_cmp(&a.0));
     for (_, c, r, base) in discs {
-        let (cx, cy) = (c.x - rect.left(), c.y - rect.top());
+        let (cx, cy) = (
+            (c.x - rect.left()) * resolution,
+            (c.y - rect.top()) * resolution,
+        );
+        let r = r * resolution;
         let (x0, x1) = (
             (cx - r).floor().max(0.0) as usize,
             ((cx + r).ceil().max(0.0) as usize).min(w),
