@@ -719,14 +719,18 @@ impl World {
                 let mut f = DVec3::ZERO;
                 let mut t = DVec3::ZERO;
                 let mut roll = DVec3::ZERO;
-                let first = first_sphere[b] as usize;
-                for s in first..first + sphere_count[b] as usize {
-                    let Some(acc) = load.get(slot_of_sphere[s] as usize) else {
+                let members =
+                    first_sphere[b] as usize..(first_sphere[b] + sphere_count[b]) as usize;
+                for (&slot, &x) in slot_of_sphere[members.clone()]
+                    .iter()
+                    .zip(&spheres.pos[members])
+                {
+                    let Some(acc) = load.get(slot as usize) else {
                         continue;
                     };
                     roll += acc.roll;
                     f += acc.force;
-                    t += (spheres.pos[s] - pos[b]).cross(acc.force) + acc.torque;
+                    t += (x - pos[b]).cross(acc.force) + acc.torque;
                 }
                 if let Some(lim) = limiter {
                     roll = limit_rolling(roll, w[k], quat[b], inertia_kg_m2[b], step_dt, lim);

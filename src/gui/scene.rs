@@ -52,10 +52,14 @@ impl Camera {
     }
 }
 
+/// What a rasterised scene depends on: frame time, camera (yaw, pitch, zoom bits), colouring, size, and
+/// whether it was drawn at the moving-camera resolution.
+type SceneKey = (u64, [u32; 3], ColourBy, [u32; 2], bool);
+
 /// The rasterised spheres of the last drawn frame.
 #[derive(Default)]
 pub struct SceneCache {
-    key: Option<(u64, [u32; 3], ColourBy, [u32; 2], bool)>,
+    key: Option<SceneKey>,
     texture: Option<egui::TextureHandle>,
 }
 
