@@ -42,6 +42,22 @@ struct Shared {
     stop: AtomicBool,
 }
 
+impl Shared {
+    /// Nothing published, nobody sleeping.
+    fn new() -> Arc<Self> {
+        Arc::new(Self {
+            epoch: AtomicU64::new(0),
+            job: Mutex::new(None),
+            pending: AtomicUsize::new(0),
+            sleepers: AtomicUsize::new(0),
+            sleep_lock: Mutex::new(()),
+            wake: Condvar::new(),
+            panicked: AtomicBool::new(false),
+            stop: AtomicBool::new(false),
+        })
+    }
+}
+
 /// A team of `size` threads: the caller plus `size − 1` spawned workers.
 pub struct Team {
     size: usize,
@@ -61,16 +77,7 @@ impl Team {
     /// A team of `size` threads (at least 1; a team of 1 runs everything on the caller).
     pub fn new(size: usize) -> std::io::Result<Self> {
         let size = size.max(1);
-        let shared = Arc::new(Shared {
-            epoch: AtomicU64::new(0),
-            job: Mutex::new(None),
-            pending: AtomicUsize::new(0),
-            sleepers: AtomicUsize::new(0),
-            sleep_lock: Mutex::new(()),
-            wake: Condvar::new(),
-            panicked: AtomicBool::new(false),
-            stop: AtomicBool::new(false),
-        });
+        let shared = Shared::new();
         let mut handles = Vec::with_capacity(size - 1);
         for w in 1..size {
             let shared = Arc::clone(&shared);
@@ -92,16 +99,7 @@ impl Team {
     pub fn single() -> Self {
         Self {
             size: 1,
-            shared: Arc::new(Shared {
-                epoch: AtomicU64::new(0),
-                job: Mutex::new(None),
-                pending: AtomicUsize::new(0),
-                sleepers: AtomicUsize::new(0),
-                sleep_lock: Mutex::new(()),
-                wake: Condvar::new(),
-                panicked: AtomicBool::new(false),
-                stop: AtomicBool::new(false),
-            }),
+            shared: Shared::new(),
             dispatch: Mutex::new(()),
             handles: Vec::new(),
         }
