@@ -128,31 +128,31 @@ fn a_cancelled_run_leaves_no_recording() {
     std::fs::remove_dir_all(&out).ok();
 }
 
+/// The error message of a tiny run with these overrides (empty if the run succeeded).
+fn run_error(sets: &[&str]) -> String {
+    run_and_measure(&tiny(sets), None, 1, None, &mut |_| {})
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default()
+}
+
 #[test]
 fn a_blow_up_stops_the_run_with_a_diagnosis() {
     // Soft clumps dropped with a time step at the allowed maximum overlap each other far beyond the limit.
-    let preset = tiny(&[
+    let err = run_error(&[
         "factory.insert_speed_m_s=6",
         "numerics.max_overlap_fraction=0.1",
     ]);
-    let err = run_and_measure(&preset, None, 1, None, &mut |_| {})
-        .err()
-        .map(|e| e.to_string())
-        .unwrap_or_default();
     assert!(
         err.contains("overlap by") && err.contains("spheres") && err.contains("body"),
         "{err}"
     );
 
     // Clumps shot out of the factory at 300 m/s (a units mistake) move 3 cm per step: they tunnel.
-    let preset = tiny(&[
+    let err = run_error(&[
         "factory.insert_speed_m_s=300",
         "numerics.max_overlap_fraction=0.2",
     ]);
-    let err = run_and_measure(&preset, None, 1, None, &mut |_| {})
-        .err()
-        .map(|e| e.to_string())
-        .unwrap_or_default();
     assert!(
         err.contains("overlap")
             || err.contains("non-finite")

@@ -363,7 +363,9 @@ mod tests {
 mod latency {
     use super::*;
 
-    /// Prints the round-trip cost of an empty job (run by hand: `--ignored --nocapture`).
+    /// Prints the round-trip cost of an empty job after idle gaps (a probe run by hand:
+    /// `cargo test --release --lib empty_job_round_trip -- --ignored --nocapture`); it checks that no job
+    /// was lost when workers went idle between jobs.
     #[test]
     #[ignore]
     fn empty_job_round_trip() {
@@ -390,5 +392,6 @@ mod latency {
             let per = t.elapsed().as_secs_f64() * 1e6 / n as f64 - gap_us as f64;
             println!("gap {gap_us} us: {per:.2} us per map_parts");
         }
+        assert_eq!(hits.load(Ordering::Relaxed), 3 * 20_000 * 2);
     }
 }

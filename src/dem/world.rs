@@ -80,33 +80,12 @@ impl Default for WorldConfig {
     }
 }
 
-/// What the pair kernel needs of one sphere, gathered once per step in slot order (one cache line pair
-/// per sphere instead of six scattered arrays per contact side).
-#[derive(Clone, Copy, Debug, Default)]
+/// What the contact kernels need of one sphere, gathered once per step in slot order: one packed record
+/// per sphere instead of nine scattered arrays read for every contact side.
+#[derive(Clone, Copy, Debug)]
 struct Kin {
-    pos: DVec3,
-    radius_m: f64,
-    vel: DVec3,
-    body_mass_kg: f64,
-    omega: DVec3,
-    omega_unit: DVec3,
-    body_com: DVec3,
+    side: ContactSide,
     material: u32,
-}
-
-impl Kin {
-    #[inline(always)]
-    fn side(&self) -> ContactSide {
-        ContactSide {
-            pos: self.pos,
-            vel: self.vel,
-            omega: self.omega,
-            omega_unit: self.omega_unit,
-            radius_m: self.radius_m,
-            body_mass_kg: self.body_mass_kg,
-            body_com: self.body_com,
-        }
-    }
 }
 
 /// Contact loads summed onto one sphere (slot order): force, tangential torque about the sphere centre,
@@ -133,16 +112,30 @@ pub struct PhaseTimes {
     pub accumulate: Duration,
 }
 
-/// Work shares of the team, fixed between layout changes.
+/// Work shares of the team and the ranges each phase cuts its arrays into, fixed between layout changes
+/// (computed once there, not in every step).
 #[derive(Clone, Debug, Default)]
 struct Shares {
     team_size: usize,
-    /// Body ranges of the body phases.
+    /// Body ranges of the body phases, per worker.
     bodies: Vec<(usize, usize)>,
-    /// Slot ranges of the gather-and-walls phase.
+    /// The sphere ranges of those bodies.
+    spheres: Vec<(usize, usize)>,
+    /// Slot ranges of the gather-and-walls phase, per worker.
     slots: Vec<(usize, usize)>,
-    /// Per pair phase (even blocks, odd blocks): which of the phase's blocks each worker takes.
-    blocks: [Vec<(usize, usize)>; 2],
+    /// The wall-candidate ranges of those slots.
+    wall_candidates: Vec<(usize, usize)>,
+    /// The two pair phases (even blocks, odd blocks).
+    phases: [PairPhase; 2],
+}
+
+/// One pair phase's blocks: per block its pair range and the slot range its pairs can touch, and per
+/// worker the range of blocks it takes.
+#[derive(Clone, Debug, Default)]
+struct PairPhase {
+    pairs: Vec<(usize, usize)>,
+    loads: Vec<(usize, usize)>,
+    workers: Vec<(usize, usize)>,
 }
 
 /// Bodies, walls, materials and the pipeline state.
@@ -314,7 +307,13 @@ impl World {
         self.neighbors
             .rebuild(&self.spheres, &self.include, &self.walls);
         let m = self.neighbors.slots();
-        self.kin.resize(m, Kin::default());
+        self.kin.resize(
+            m,
+            Kin {
+                side: ContactSide::at_rest(),
+                material: 0,
+            },
+        );
         self.load.resize(m, SphereLoad::default());
         self.omega_unit = self.bodies.omega.iter().map(|&w| unit_or_zero(w)).collect();
         self.inv_inertia_world = (self.bodies.quat.iter().zip(&self.bodies.inv_inertia))
@@ -329,22 +328,51 @@ impl World {
         if self.shares.team_size == size {
             return;
         }
-        let counts = &self.bodies.sphere_count;
-        self.shares.bodies = balanced_ranges(self.bodies.len(), size, |b| 2 + counts[b] as u64);
+        let Bodies {
+            sphere_count,
+            first_sphere,
+            ..
+        } = &self.bodies;
+        let sh = &mut self.shares;
+        sh.bodies = balanced_ranges(first_sphere.len(), size, |b| 2 + sphere_count[b] as u64);
+        let n_spheres = self.spheres.pos.len();
+        let sphere_start = |b: usize| first_sphere.get(b).map_or(n_spheres, |&f| f as usize);
+        sh.spheres = sh
+            .bodies
+            .iter()
+            .map(|&(a, b)| (sphere_start(a), sphere_start(b)))
+            .collect();
         let nl = &self.neighbors;
         let walls_of = |a: usize| (nl.wall_row_start[a + 1] - nl.wall_row_start[a]) as u64;
-        self.shares.slots = balanced_ranges(nl.slots(), size, |a| 1 + walls_of(a));
+        sh.slots = balanced_ranges(nl.slots(), size, |a| 1 + walls_of(a));
+        sh.wall_candidates = sh
+            .slots
+            .iter()
+            .map(|&(a, b)| (nl.wall_row_start[a] as usize, nl.wall_row_start[b] as usize))
+            .collect();
+        let m = nl.slots();
         let n_blocks = nl.blocks.len().saturating_sub(1);
-        for parity in 0..2 {
-            let phase: Vec<usize> = (parity..n_blocks).step_by(2).collect();
-            let pairs_of = |k: usize| {
-                let b = phase[k];
-                let (lo, hi) = (nl.blocks[b] as usize, nl.blocks[b + 1] as usize);
-                1 + (nl.row_start[hi] - nl.row_start[lo]) as u64
-            };
-            self.shares.blocks[parity] = balanced_ranges(phase.len(), size, pairs_of);
+        let bound = |k: usize| nl.blocks.get(k).map_or(m, |&b| b as usize);
+        for (parity, phase) in sh.phases.iter_mut().enumerate() {
+            let blocks: Vec<usize> = (parity..n_blocks).step_by(2).collect();
+            phase.pairs = blocks
+                .iter()
+                .map(|&k| {
+                    (
+                        nl.row_start[bound(k)] as usize,
+                        nl.row_start[bound(k + 1)] as usize,
+                    )
+                })
+                .collect();
+            phase.loads = blocks
+                .iter()
+                .map(|&k| (bound(k), bound(k + 2).min(m)))
+                .collect();
+            let pairs = &phase.pairs;
+            phase.workers =
+                balanced_ranges(pairs.len(), size, |k| 1 + (pairs[k].1 - pairs[k].0) as u64);
         }
-        self.shares.team_size = size;
+        sh.team_size = size;
     }
 
     /// Advances the world by one time step.
@@ -385,8 +413,7 @@ impl World {
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let scheme = self.config.rotation;
-        let ranges = &self.shares.bodies;
-        let n_spheres = self.spheres.pos.len();
+        let (ranges, sphere_ranges) = (&self.shares.bodies, &self.shares.spheres);
         let Bodies {
             pos,
             quat,
@@ -403,11 +430,6 @@ impl World {
             first_sphere,
             ..
         } = &mut self.bodies;
-        let sphere_start = |b: usize| first_sphere.get(b).map_or(n_spheres, |&f| f as usize);
-        let sphere_ranges: Vec<(usize, usize)> = ranges
-            .iter()
-            .map(|&(a, b)| (sphere_start(a), sphere_start(b)))
-            .collect();
         let Spheres {
             offset,
             pos: s_pos,
@@ -424,9 +446,9 @@ impl World {
                 .zip(split_ranges(omega, ranges))
                 .zip(split_ranges(&mut self.omega_unit, ranges))
                 .zip(split_ranges(&mut self.inv_inertia_world, ranges))
-                .zip(split_ranges(s_pos, &sphere_ranges))
-                .zip(split_ranges(s_vel, &sphere_ranges))
-                .zip(ranges.iter().zip(&sphere_ranges))
+                .zip(split_ranges(s_pos, sphere_ranges))
+                .zip(split_ranges(s_vel, sphere_ranges))
+                .zip(ranges.iter().zip(sphere_ranges))
         {
             parts.push((b0, s0, x, q, v, l, w, wu, iw, sx, sv));
         }
@@ -505,11 +527,7 @@ impl World {
         let walls = &self.walls;
         let nl = &mut self.neighbors;
         let limit_sq = nl.rebuild_limit_sq();
-        let ranges = &self.shares.slots;
-        let wall_ranges: Vec<(usize, usize)> = ranges
-            .iter()
-            .map(|&(a, b)| (nl.wall_row_start[a] as usize, nl.wall_row_start[b] as usize))
-            .collect();
+        let (ranges, wall_ranges) = (&self.shares.slots, &self.shares.wall_candidates);
         let (sphere_of_slot, wall_pairs, wall_row_start, pos_at_build) = (
             &nl.sphere_of_slot,
             &nl.wall_pairs,
@@ -519,8 +537,8 @@ impl World {
         let parts: Vec<_> = split_ranges(&mut self.kin, ranges)
             .into_iter()
             .zip(split_ranges(&mut self.load, ranges))
-            .zip(split_ranges(&mut nl.wall_history, &wall_ranges))
-            .zip(ranges.iter().zip(&wall_ranges))
+            .zip(split_ranges(&mut nl.wall_history, wall_ranges))
+            .zip(ranges.iter().zip(wall_ranges))
             .map(|(((k, l), h), (&(a0, _), &(c0, _)))| (a0, c0, k, l, h))
             .collect();
         let results = team.map_parts(parts, |(a0, c0, kin, load, history)| {
@@ -532,13 +550,15 @@ impl World {
                 let b = spheres.body[s] as usize;
                 let x = spheres.pos[s];
                 kin[k] = Kin {
-                    pos: x,
-                    radius_m: spheres.radius_m[s],
-                    vel: spheres.vel[s],
-                    body_mass_kg: bodies.mass_kg[b],
-                    omega: bodies.omega[b],
-                    omega_unit: omega_unit[b],
-                    body_com: bodies.pos[b],
+                    side: ContactSide {
+                        pos: x,
+                        vel: spheres.vel[s],
+                        omega: bodies.omega[b],
+                        omega_unit: omega_unit[b],
+                        radius_m: spheres.radius_m[s],
+                        body_mass_kg: bodies.mass_kg[b],
+                        body_com: bodies.pos[b],
+                    },
                     material: spheres.material[s] as u32,
                 };
                 moved |= (x - pos_at_build[a]).length_squared() > limit_sq;
@@ -547,15 +567,15 @@ impl World {
                 for c in c_lo..c_hi {
                     let wall = &walls[wall_pairs[c][1] as usize];
                     let h = &mut history[c - c0];
-                    let side = kin[k].side();
+                    let side = &kin[k].side;
                     let scratch = match wall.touch(x, side.radius_m) {
                         Some(WallTouch::Plane(normal, delta)) => Some(sphere_wall_with_normal(
-                            &side,
+                            side,
                             normal,
                             delta,
                             wall.velocity_m_s,
                         )),
-                        Some(WallTouch::Point(p)) => sphere_wall(&side, p, wall.velocity_m_s),
+                        Some(WallTouch::Point(p)) => sphere_wall(side, p, wall.velocity_m_s),
                         None => None,
                     };
                     let Some(mut scratch) = scratch else {
@@ -613,43 +633,24 @@ impl World {
         let dense = &self.dense;
         let kin = &self.kin;
         let nl = &mut self.neighbors;
-        let m = nl.sphere_of_slot.len();
-        let n_blocks = nl.blocks.len().saturating_sub(1);
-        let bound = |k: usize| nl.blocks.get(k).map_or(m, |&b| b as usize);
-        let phase: Vec<usize> = (parity..n_blocks).step_by(2).collect();
-        let pair_ranges: Vec<(usize, usize)> = phase
-            .iter()
-            .map(|&k| {
-                (
-                    nl.row_start[bound(k)] as usize,
-                    nl.row_start[bound(k + 1)] as usize,
-                )
-            })
-            .collect();
-        let load_ranges: Vec<(usize, usize)> = phase
-            .iter()
-            .map(|&k| (bound(k), bound(k + 2).min(m)))
-            .collect();
+        let phase = &self.shares.phases[parity];
         let pairs = &nl.pairs;
-        let mut blocks: Vec<PairBlock<'_>> = split_ranges(&mut nl.history, &pair_ranges)
+        let mut blocks = split_ranges(&mut nl.history, &phase.pairs)
             .into_iter()
-            .zip(split_ranges(&mut self.load, &load_ranges))
-            .zip(pair_ranges.iter().zip(&load_ranges))
+            .zip(split_ranges(&mut self.load, &phase.loads))
+            .zip(phase.pairs.iter().zip(&phase.loads))
             .map(|((history, load), (&(p0, p1), &(l0, _)))| PairBlock {
                 first_pair: p0,
                 pairs: &pairs[p0..p1],
                 history,
                 load_base: l0,
                 load,
-            })
+            });
+        let parts: Vec<Vec<PairBlock<'_>>> = phase
+            .workers
+            .iter()
+            .map(|&(lo, hi)| blocks.by_ref().take(hi - lo).collect())
             .collect();
-        let mut parts: Vec<Vec<PairBlock<'_>>> = Vec::with_capacity(team.size());
-        for &(lo, hi) in self.shares.blocks[parity].iter().rev() {
-            let tail = blocks.split_off(lo.min(blocks.len()));
-            debug_assert_eq!(tail.len(), hi - lo);
-            parts.push(tail);
-        }
-        parts.reverse();
         let results = team.map_parts(parts, |blocks| {
             let mut contacts = 0usize;
             let mut worst = (0.0, usize::MAX);
@@ -775,12 +776,12 @@ fn pair_block(
     for (k, (pair, h)) in pairs.iter().zip(history.iter_mut()).enumerate() {
         let (a, b) = (pair[0] as usize, pair[1] as usize);
         let (ka, kb) = (&kin[a], &kin[b]);
-        let Some(mut scratch) = sphere_sphere(&ka.side(), &kb.side()) else {
+        let Some(mut scratch) = sphere_sphere(&ka.side, &kb.side) else {
             *h = ContactHistory::default();
             continue;
         };
         let p = &dense[ka.material as usize * n_mat + kb.material as usize];
-        let frac = scratch.delta_n_m / ka.radius_m.min(kb.radius_m);
+        let frac = scratch.delta_n_m / ka.side.radius_m.min(kb.side.radius_m);
         if frac > worst.0 {
             worst = (frac, first_pair + k);
         }

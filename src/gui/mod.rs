@@ -16,6 +16,24 @@ pub use app::{App, AppState, View};
 
 use std::path::PathBuf;
 
+/// A number field with its label (linked for screen readers and tests): `value` kept in `range`, moving
+/// by `speed` per dragged pixel.
+fn labelled_drag(
+    ui: &mut eframe::egui::Ui,
+    label: &str,
+    value: &mut f64,
+    range: std::ops::RangeInclusive<f64>,
+    speed: f64,
+) -> eframe::egui::Response {
+    let l = ui.label(label);
+    ui.add(
+        eframe::egui::DragValue::new(value)
+            .range(range)
+            .speed(speed),
+    )
+    .labelled_by(l.id)
+}
+
 /// How the app is started.
 #[derive(Clone, Debug, Default)]
 pub struct LaunchOptions {

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use eframe::egui;
 
+use super::labelled_drag;
 use crate::imaging::overlay;
 use crate::imaging::photo::{PhotoMeasurement, PhotoOptions, load_gray, measure_gray};
 use crate::imaging::profile::Frame;
@@ -53,22 +54,9 @@ impl PhotoView {
                     self.measure(p);
                 }
             }
-            let l = ui.label("band low");
-            let a = ui
-                .add(
-                    egui::DragValue::new(&mut self.options.band_low_fraction)
-                        .range(0.0..=0.8)
-                        .speed(0.005),
-                )
-                .labelled_by(l.id);
-            let l = ui.label("band high");
-            let b = ui
-                .add(
-                    egui::DragValue::new(&mut self.options.band_high_fraction)
-                        .range(0.1..=1.0)
-                        .speed(0.005),
-                )
-                .labelled_by(l.id);
+            let o = &mut self.options;
+            let a = labelled_drag(ui, "band low", &mut o.band_low_fraction, 0.0..=0.8, 0.005);
+            let b = labelled_drag(ui, "band high", &mut o.band_high_fraction, 0.1..=1.0, 0.005);
             if (a.changed() || b.changed())
                 && self.options.band_high_fraction > self.options.band_low_fraction
             {

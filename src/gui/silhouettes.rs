@@ -2,6 +2,7 @@
 
 use eframe::egui;
 
+use super::labelled_drag;
 use super::run_view::RunView;
 use crate::experiment::heap::{measure_recorded_frame, overlay_png};
 use crate::experiment::preset::Preset;
@@ -68,27 +69,21 @@ impl SilhouettesView {
             ui.checkbox(&mut self.from_preset, "band from the preset")
                 .on_hover_text("max(0.1 H, 1.2 d_max) to 0.85 H, see [imaging]");
             ui.add_enabled_ui(!self.from_preset, |ui| {
-                let l = ui.label("low (fraction of H)");
-                ui.add(
-                    egui::DragValue::new(&mut self.low_fraction)
-                        .range(0.0..=0.9)
-                        .speed(0.005),
-                )
-                .labelled_by(l.id);
-                let l = ui.label("floor (m)");
-                ui.add(
-                    egui::DragValue::new(&mut self.low_m)
-                        .range(0.0..=0.2)
-                        .speed(0.0005),
-                )
-                .labelled_by(l.id);
-                let l = ui.label("high (fraction of H)");
-                ui.add(
-                    egui::DragValue::new(&mut self.high_fraction)
-                        .range(0.05..=1.0)
-                        .speed(0.005),
-                )
-                .labelled_by(l.id);
+                labelled_drag(
+                    ui,
+                    "low (fraction of H)",
+                    &mut self.low_fraction,
+                    0.0..=0.9,
+                    0.005,
+                );
+                labelled_drag(ui, "floor (m)", &mut self.low_m, 0.0..=0.2, 0.0005);
+                labelled_drag(
+                    ui,
+                    "high (fraction of H)",
+                    &mut self.high_fraction,
+                    0.05..=1.0,
+                    0.005,
+                );
             });
         });
         if self.high_fraction <= self.low_fraction {
