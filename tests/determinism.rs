@@ -1,4 +1,5 @@
-//! The same inputs give bit-identical states with 1, 2 and 3 worker threads.
+//! The same inputs give bit-identical states with 1, 2 and 3 worker threads, and renumbering bodies in
+//! space changes nothing but the order of floating-point sums.
 #![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use glam::{DQuat, DVec3};
@@ -8,7 +9,9 @@ use repose::dem::{
 };
 use repose::rng::SeededRng;
 
-fn world() -> World {
+/// 240 bodies (a third of them three-sphere clumps) thrown into a cylinder on a plate; `renumber` makes
+/// the world re-store its bodies in spatial order at rebuilds, as large worlds do.
+fn world(renumber: bool) -> World {
     let mut table = PairTable::default();
     let coal = table.add_material(Material {
         poisson: 0.3,
@@ -45,6 +48,7 @@ fn world() -> World {
             skin_m: 1e-3,
             // Small as it is, this world must take the multi-threaded path.
             parallel_min_spheres: 0,
+            spatial_order_min_spheres: if renumber { 0 } else { usize::MAX },
             ..Default::default()
         },
     );
@@ -124,7 +128,8 @@ fn world() -> World {
 fn state_hash(w: &World) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    for b in 0..w.bodies.len() {
+    for id in 0..w.bodies.len() {
+        let b = w.body_index(id);
         for v in [w.bodies.pos[b], w.bodies.vel[b], w.bodies.ang_mom[b]] {
             v.to_array().map(f64::to_bits).hash(&mut h);
         }
@@ -139,7 +144,7 @@ fn run(threads: usize) -> (u64, usize) {
         .build()
         .unwrap();
     pool.install(|| {
-        let mut w = world();
+        let mut w = world(true);
         let mut most_contacts = 0;
         for _ in 0..3000 {
             w.step();
@@ -160,3 +165,41 @@ fn bit_identical_with_any_thread_count() {
     assert_eq!(one, run(3).0);
     assert_eq!(one, run(1).0, "a rerun must agree too");
 }
+
+/// Largest distance between the same body's centre in the two worlds, m.
+fn largest_offset(a: &World, b: &World) -> f64 {
+    (0..a.bodies.len())
+        .map(|id| (a.bodies.pos[a.body_index(id)] - b.bodies.pos[b.body_index(id)]).length())
+        .fold(0.0, f64::max)
+}
+
+/// The renumbered world follows the one in creation order: the only difference is the order of the sums,
+/// which puts round-off (1e-16 relative) into a chaotic granular flow. Over 400 steps (8 ms, the first
+/// impacts on the plate and the wall) that grows to well under a nanometre; a lost or misplaced contact,
+/// force or history would move bodies by micrometres at once (a contact's overlap is ~10 µm).
+#[test]
+fn renumbering_changes_only_the_order_of_sums() {
+    let (mut plain, mut spatial) = (world(false), world(true));
+    let mut most_contacts = 0;
+    for _ in 0..400 {
+        plain.step();
+        spatial.step();
+        most_contacts = most_contacts.max(plain.last_pair_contacts + plain.last_wall_contacts);
+    }
+    let moved = (0..spatial.bodies.len())
+        .filter(|&id| spatial.body_index(id) != id)
+        .count();
+    assert!(moved > 100, "only {moved} of 240 bodies were renumbered");
+    assert!(most_contacts > 20, "at most {most_contacts} contacts: nothing tested");
+    assert_eq!(plain.last_pair_contacts, spatial.last_pair_contacts);
+    assert_eq!(plain.last_wall_contacts, spatial.last_wall_contacts);
+    let offset = largest_offset(&plain, &spatial);
+    println!("largest offset after 400 steps: {offset:.3e} m");
+    assert!(offset < 1e-9, "bodies differ by {offset:.3e} m");
+    for id in 0..plain.bodies.len() {
+        let (p, s) = (plain.body_index(id), spatial.body_index(id));
+        assert_eq!(plain.bodies.tag[p], spatial.bodies.tag[s]);
+        assert_eq!(plain.bodies.mass_kg[p], spatial.bodies.mass_kg[s]);
+    }
+}
+

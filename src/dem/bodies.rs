@@ -40,6 +40,9 @@ pub struct Bodies {
     pub active: Vec<bool>,
     /// Caller's tag (for example the template index), carried into recordings.
     pub tag: Vec<u32>,
+    /// Stable id: the creation index. Indices change when a large world renumbers its bodies in space
+    /// (`renumber.rs`); ids never do.
+    pub id: Vec<u32>,
 }
 
 /// Sphere elements, one entry per sphere.
@@ -57,6 +60,8 @@ pub struct Spheres {
     pub pos: Vec<DVec3>,
     /// Velocity of the centre, m/s.
     pub vel: Vec<DVec3>,
+    /// Stable id: the creation index (contact history is keyed by it).
+    pub id: Vec<u32>,
 }
 
 /// Everything needed to add one body.
@@ -157,9 +162,11 @@ pub(crate) fn push_body(bodies: &mut Bodies, spheres: &mut Spheres, spec: &BodyS
         .push(mp.principal_offsets_m.len() as u32);
     bodies.active.push(true);
     bodies.tag.push(spec.tag);
+    bodies.id.push(body as u32);
     let omega = bodies.omega[body];
     for (offset, &radius) in mp.principal_offsets_m.iter().zip(spec.radii_m) {
         let arm = quat * *offset;
+        spheres.id.push(spheres.body.len() as u32);
         spheres.body.push(body as u32);
         spheres.offset.push(*offset);
         spheres.radius_m.push(radius);

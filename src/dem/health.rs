@@ -11,7 +11,7 @@ pub enum HealthError {
         "body {body} has a non-finite {what} at t = {time_s:.5} s (step {step}); the run diverged: try a time step half as long (numerics.dt_fraction_of_rayleigh = {suggest:.3})"
     )]
     NonFinite {
-        /// The body.
+        /// The body's id (creation index).
         body: usize,
         /// "position" or "velocity".
         what: &'static str,
@@ -27,13 +27,13 @@ pub enum HealthError {
         "spheres {i} (body {body_i}) and {j} (body {body_j}) overlap by {percent:.1} % of the smaller radius (limit {limit:.0} %) at t = {time_s:.5} s (step {step}): the time step is too long for these impacts or the material too soft; try numerics.dt_fraction_of_rayleigh = {suggest:.3}"
     )]
     Overlap {
-        /// Sphere.
+        /// Sphere id (creation index).
         i: usize,
-        /// Sphere.
+        /// Sphere id.
         j: usize,
-        /// Owner of i.
+        /// Id of the owner of i.
         body_i: usize,
-        /// Owner of j.
+        /// Id of the owner of j.
         body_j: usize,
         /// Overlap in per cent of the smaller radius.
         percent: f64,
@@ -70,7 +70,7 @@ pub fn check(
         };
         if let Some(what) = what {
             return Err(HealthError::NonFinite {
-                body: k,
+                body: b.id[k] as usize,
                 what,
                 time_s: world.time_s,
                 step: world.steps,
@@ -90,11 +90,13 @@ pub fn check(
         })
         .flatten();
     if let Some((frac, i, j)) = worst {
+        // Reported by id (creation order), which stays meaningful when a large world renumbers.
+        let body_id = |k: usize| b.id[s.body[k] as usize] as usize;
         return Err(HealthError::Overlap {
-            i,
-            j,
-            body_i: s.body[i] as usize,
-            body_j: s.body[j] as usize,
+            i: s.id[i] as usize,
+            j: s.id[j] as usize,
+            body_i: body_id(i),
+            body_j: body_id(j),
             percent: 100.0 * frac,
             limit: 100.0 * max_overlap_fraction,
             time_s: world.time_s,

@@ -10,7 +10,9 @@
 //! by the geometry alone, not by the number of threads.
 //!
 //! History is keyed by sphere identity (sphere pair, or sphere and wall), so a merge walk over sorted keys
-//! carries it over when the slots change (no hash lookups in the hot loop).
+//! carries it over when the slots change (no hash lookups in the hot loop). A pair's history is seen from
+//! the sphere in its lower slot; when a rebuild swaps which sphere that is, the carried history is turned
+//! round (`ContactHistory::seen_from_other_side`).
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -54,6 +56,8 @@ pub struct NeighborList {
     /// Number of builds so far.
     pub builds: u64,
     pair_keys: Vec<([u32; 2], u32)>,
+    /// Per pair: its lower slot holds the sphere with the larger id.
+    pair_flipped: Vec<bool>,
     wall_keys: Vec<([u32; 2], u32)>,
 }
 
@@ -257,15 +261,28 @@ impl NeighborList {
                 [i.min(j), i.max(j)]
             })
             .collect();
-        let pair_keys = sorted_keys(pair_spheres.iter().copied());
+        // Keys by stable sphere id: indices change when the world renumbers its bodies.
+        let id = |s: u32| spheres.id[s as usize];
+        let pair_keys = sorted_keys(pair_spheres.iter().map(|&[i, j]| {
+            let (a, b) = (id(i), id(j));
+            [a.min(b), a.max(b)]
+        }));
+        let pair_flipped: Vec<bool> = pairs
+            .iter()
+            .map(|p| id(sphere_of_slot[p[0] as usize]) > id(sphere_of_slot[p[1] as usize]))
+            .collect();
         let wall_keys = sorted_keys(
             wall_pairs
                 .iter()
-                .map(|p| [sphere_of_slot[p[0] as usize], p[1]]),
+                .map(|p| [id(sphere_of_slot[p[0] as usize]), p[1]]),
         );
-        self.history = carry_history(&self.pair_keys, &self.history, &pair_keys);
-        self.wall_history = carry_history(&self.wall_keys, &self.wall_history, &wall_keys);
+        self.history = carry_history(
+            (&self.pair_keys, &self.pair_flipped, &self.history),
+            (&pair_keys, &pair_flipped),
+        );
+        self.wall_history = carry_history((&self.wall_keys, &[], &self.wall_history), (&wall_keys, &[]));
         self.pair_keys = pair_keys;
+        self.pair_flipped = pair_flipped;
         self.wall_keys = wall_keys;
         self.pos_at_build = sphere_of_slot
             .iter()
@@ -331,24 +348,29 @@ fn sorted_keys(keys: impl Iterator<Item = [u32; 2]>) -> Vec<([u32; 2], u32)> {
     v
 }
 
-/// Merge walk over two sorted key lists: persisting keys keep their history, new ones start at zero.
-/// Returns the history aligned with the new list's positions.
+/// Merge walk over two sorted key lists: persisting keys keep their history (turned round when the
+/// orientation flag differs; an empty flag list means never flipped), new ones start at zero. Returns the
+/// history aligned with the new list's positions.
 fn carry_history(
-    old_keys: &[([u32; 2], u32)],
-    old_history: &[ContactHistory],
-    new_keys: &[([u32; 2], u32)],
+    (old_keys, old_flipped, old_history): (&[([u32; 2], u32)], &[bool], &[ContactHistory]),
+    (new_keys, new_flipped): (&[([u32; 2], u32)], &[bool]),
 ) -> Vec<ContactHistory> {
+    let flipped = |flags: &[bool], pos: u32| flags.get(pos as usize).copied().unwrap_or(false);
     let mut out = vec![ContactHistory::default(); new_keys.len()];
     let mut k = 0;
-    for (key, pos) in new_keys {
-        while k < old_keys.len() && old_keys[k].0 < *key {
+    for &(key, pos) in new_keys {
+        while k < old_keys.len() && old_keys[k].0 < key {
             k += 1;
         }
         if k < old_keys.len()
-            && old_keys[k].0 == *key
+            && old_keys[k].0 == key
             && let Some(h) = old_history.get(old_keys[k].1 as usize)
         {
-            out[*pos as usize] = *h;
+            out[pos as usize] = if flipped(old_flipped, old_keys[k].1) == flipped(new_flipped, pos) {
+                *h
+            } else {
+                h.seen_from_other_side()
+            };
         }
     }
     out
@@ -365,11 +387,8 @@ mod tests {
             ..Default::default()
         };
         let old = sorted_keys([[0, 3], [0, 1], [2, 5]].into_iter());
-        let carried = carry_history(
-            &old,
-            &[h(2.0), h(1.0), h(3.0)],
-            &sorted_keys([[2, 5], [0, 2], [1, 4], [0, 3]].into_iter()),
-        );
+        let new = sorted_keys([[2, 5], [0, 2], [1, 4], [0, 3]].into_iter());
+        let carried = carry_history((&old, &[], &[h(2.0), h(1.0), h(3.0)]), (&new, &[]));
         assert_eq!(
             carried,
             vec![
@@ -379,6 +398,13 @@ mod tests {
                 h(2.0)
             ]
         );
+        // Pair [2, 5] had sphere 5 in its lower slot and now has sphere 2 there: its spring turns round.
+        let turned = carry_history(
+            (&old, &[false, false, true], &[h(2.0), h(1.0), h(3.0)]),
+            (&new, &[false, false, false, false]),
+        );
+        assert_eq!(turned[0], h(-3.0));
+        assert_eq!(turned[3], h(2.0));
     }
 
     fn random_spheres(n: u32, seed: u64) -> Spheres {
@@ -393,6 +419,7 @@ mod tests {
             ));
             spheres.radius_m.push(rng.range(0.004, 0.01));
             spheres.body.push(k / 2);
+            spheres.id.push(k);
         }
         spheres
     }

@@ -29,6 +29,7 @@ use crate::dem::contact::{
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::{PairParams, PairTable};
 use crate::dem::neighbor::NeighborList;
+use crate::dem::renumber;
 use crate::dem::team::{Team, balanced_ranges};
 use crate::dem::walls::{Wall, WallTouch};
 
@@ -59,6 +60,10 @@ pub struct WorldConfig {
     /// Worlds with fewer spheres step on one thread (a thread team costs more than it saves there).
     #[serde(default = "default_parallel_min_spheres")]
     pub parallel_min_spheres: usize,
+    /// Worlds with at least this many spheres re-store their bodies in spatial order at neighbour
+    /// rebuilds (`renumber.rs`), so body indices change; ids ([`World::body_index`]) do not.
+    #[serde(default = "default_parallel_min_spheres")]
+    pub spatial_order_min_spheres: usize,
 }
 
 fn default_parallel_min_spheres() -> usize {
@@ -76,6 +81,7 @@ impl Default for WorldConfig {
             rolling_limiter: None,
             kill_below_z_m: None,
             parallel_min_spheres: default_parallel_min_spheres(),
+            spatial_order_min_spheres: default_parallel_min_spheres(),
         }
     }
 }
@@ -174,6 +180,8 @@ pub struct World {
     /// World-frame inverse inertia tensor per body, set with the orientation in the first phase.
     inv_inertia_world: Vec<DMat3>,
     include: Vec<bool>,
+    /// Current index of each body id.
+    index_of_id: Vec<u32>,
     dense: Vec<PairParams>,
     shares: Shares,
     team: Option<Arc<Team>>,
@@ -227,6 +235,7 @@ impl World {
             omega_unit: Vec::new(),
             inv_inertia_world: Vec::new(),
             include: Vec::new(),
+            index_of_id: Vec::new(),
             dense,
             shares: Shares::default(),
             team: None,
@@ -234,11 +243,18 @@ impl World {
         }
     }
 
-    /// Adds a body; returns its index.
+    /// Adds a body; returns its id, which is also its index until the world renumbers its bodies (worlds
+    /// of at least [`WorldConfig::spatial_order_min_spheres`] spheres, at neighbour rebuilds).
     pub fn add_body(&mut self, spec: &BodySpec<'_>) -> usize {
         let b = push_body(&mut self.bodies, &mut self.spheres, spec);
+        self.index_of_id.push(b as u32);
         self.dirty = true;
         b
+    }
+
+    /// Current index of the body with stable id `id` (its creation index).
+    pub fn body_index(&self, id: usize) -> usize {
+        self.index_of_id[id] as usize
     }
 
     /// Adds a wall; returns its index.
@@ -296,8 +312,18 @@ impl World {
         t
     }
 
-    /// Re-lays storage after bodies or walls were added and rebuilds the neighbour list.
+    /// Re-lays storage after bodies or walls were added and rebuilds the neighbour list; a large world first
+    /// re-stores its bodies in the order of the previous build's slots.
     fn refresh_layout(&mut self) {
+        if self.spheres.pos.len() >= self.config.spatial_order_min_spheres
+            && let Some(order) =
+                renumber::spatial_order(&self.bodies, &self.neighbors.slot_of_sphere)
+        {
+            renumber::apply(&mut self.bodies, &mut self.spheres, &order);
+            for (b, &id) in self.bodies.id.iter().enumerate() {
+                self.index_of_id[id as usize] = b as u32;
+            }
+        }
         self.include = self
             .spheres
             .body

@@ -133,7 +133,7 @@ pub struct LiftOptions<'a> {
 pub struct LiftOutcome {
     /// Final state.
     pub world: World,
-    /// Per-body template scale.
+    /// Template scale by body id (`world.body_index(id)` finds the body).
     pub scales: Vec<f32>,
     /// Phase starts.
     pub phases: Vec<PhaseMark>,
@@ -351,7 +351,7 @@ fn simulate(
                 let orientation = random_orientation(&mut rng);
                 let free = (0..world.bodies.len()).all(|b| {
                     !world.bodies.active[b] || {
-                        let other = bound_ref * f64::from(scales[b]);
+                        let other = bound_ref * f64::from(scales[world.bodies.id[b] as usize]);
                         (world.bodies.pos[b] - pos).length() > other + r_bound
                     }
                 });
@@ -513,14 +513,15 @@ fn tunnelled(
     dt_fraction: f64,
 ) -> Result<(), RunError> {
     for b in 0..world.bodies.len() {
-        if world.bodies.active[b] || known.contains(&b) {
+        let id = world.bodies.id[b] as usize;
+        if world.bodies.active[b] || known.contains(&id) {
             continue;
         }
-        known.push(b);
+        known.push(id);
         let p = world.bodies.pos[b];
         if p.x.abs() < 0.9 * half_plate_m && p.y.abs() < 0.9 * half_plate_m {
             return Err(RunError::Failed(format!(
-                "clump {b} passed through the plate at ({:.3}, {:.3}) m, t = {:.4} s (step {}): the time step is too long for its speed; try numerics.dt_fraction_of_rayleigh = {:.3} or slower clumps",
+                "clump {id} passed through the plate at ({:.3}, {:.3}) m, t = {:.4} s (step {}): the time step is too long for its speed; try numerics.dt_fraction_of_rayleigh = {:.3} or slower clumps",
                 p.x,
                 p.y,
                 world.time_s,

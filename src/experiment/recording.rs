@@ -112,17 +112,21 @@ pub struct Recording {
 }
 
 impl Frame {
-    /// The current state of `world`: body tags are template indices, `scales` the per-body template scales,
+    /// The current state of `world`: body tags are template indices, `scales` the template scales by body id,
     /// `cylinder` the height of the cylinder's rim when it is still there.
     pub fn of_world(world: &World, scales: &[f32], phase: u8, cylinder: Option<f64>) -> Self {
         let b = &world.bodies;
+        // In id order, so body k of every frame is the same body when the world renumbers its bodies.
         let bodies = (0..b.len())
-            .map(|i| RecordedBody {
-                template: b.tag[i] as u16,
-                active: b.active[i],
-                scale: scales.get(i).copied().unwrap_or(1.0),
-                pos: b.pos[i].as_vec3(),
-                quat: b.quat[i].as_quat(),
+            .map(|id| {
+                let i = world.body_index(id);
+                RecordedBody {
+                    template: b.tag[i] as u16,
+                    active: b.active[i],
+                    scale: scales.get(id).copied().unwrap_or(1.0),
+                    pos: b.pos[i].as_vec3(),
+                    quat: b.quat[i].as_quat(),
+                }
             })
             .collect();
         Self {

@@ -114,6 +114,17 @@ pub struct ContactHistory {
     pub roll_torque_nm: DVec3,
 }
 
+impl ContactHistory {
+    /// The same history seen from the other sphere of the pair: the spring displacement of i relative to
+    /// j and the rolling spring torque on i both change sign when i and j swap.
+    pub fn seen_from_other_side(&self) -> Self {
+        Self {
+            shear_m: -self.shear_m,
+            roll_torque_nm: -self.roll_torque_nm,
+        }
+    }
+}
+
 /// ω/|ω|, zero for ω = 0 (the CDT torque direction of the EDEM variant).
 #[inline]
 pub fn unit_or_zero(omega: DVec3) -> DVec3 {
