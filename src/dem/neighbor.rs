@@ -55,10 +55,10 @@ pub struct NeighborList {
     pub skin_m: f64,
     /// Number of builds so far.
     pub builds: u64,
-    pair_keys: Vec<([u32; 2], u32)>,
+    pair_keys: Vec<Key>,
     /// Per pair: its lower slot holds the sphere with the larger id.
     pair_flipped: Vec<bool>,
-    wall_keys: Vec<([u32; 2], u32)>,
+    wall_keys: Vec<Key>,
 }
 
 /// A dense grid over the bounding box of the included spheres, with counting-sorted members.
@@ -341,8 +341,11 @@ fn cut_blocks(pairs: &[[u32; 2]], row_start: &[u32], m: usize) -> Vec<u32> {
     bounds
 }
 
+/// A history key (sphere ids, or sphere id and wall) with its position in the list.
+type Key = ([u32; 2], u32);
+
 /// Keys with their positions, sorted by key.
-fn sorted_keys(keys: impl Iterator<Item = [u32; 2]>) -> Vec<([u32; 2], u32)> {
+fn sorted_keys(keys: impl Iterator<Item = [u32; 2]>) -> Vec<Key> {
     let mut v: Vec<([u32; 2], u32)> = keys.enumerate().map(|(k, key)| (key, k as u32)).collect();
     v.sort_unstable();
     v
@@ -352,8 +355,8 @@ fn sorted_keys(keys: impl Iterator<Item = [u32; 2]>) -> Vec<([u32; 2], u32)> {
 /// orientation flag differs; an empty flag list means never flipped), new ones start at zero. Returns the
 /// history aligned with the new list's positions.
 fn carry_history(
-    (old_keys, old_flipped, old_history): (&[([u32; 2], u32)], &[bool], &[ContactHistory]),
-    (new_keys, new_flipped): (&[([u32; 2], u32)], &[bool]),
+    (old_keys, old_flipped, old_history): (&[Key], &[bool], &[ContactHistory]),
+    (new_keys, new_flipped): (&[Key], &[bool]),
 ) -> Vec<ContactHistory> {
     let flipped = |flags: &[bool], pos: u32| flags.get(pos as usize).copied().unwrap_or(false);
     let mut out = vec![ContactHistory::default(); new_keys.len()];
