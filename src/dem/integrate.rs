@@ -23,14 +23,15 @@ fn omega_times(omega: DVec3, q: DQuat) -> DQuat {
     DQuat::from_xyzw(omega.x, omega.y, omega.z, 0.0) * q
 }
 
-/// LIGGGHTS `MathExtra::richardson` with dtq = dt/2; `omega` is ω at the start of the rotation.
+/// LIGGGHTS `MathExtra::richardson` with dtq = dt/2; `omega` is ω at the start of the rotation,
+/// `inv_inertia` the reciprocal principal moments.
 #[inline]
-pub fn richardson(q: DQuat, ang_mom: DVec3, omega: DVec3, inertia: DVec3, dt_s: f64) -> DQuat {
+pub fn richardson(q: DQuat, ang_mom: DVec3, omega: DVec3, inv_inertia: DVec3, dt_s: f64) -> DQuat {
     let dtq = 0.5 * dt_s;
     let wq = omega_times(omega, q);
     let q_full = (q + wq * dtq).normalize();
     let mut q_half = (q + wq * (0.5 * dtq)).normalize();
-    let w_half = Bodies::omega_from(q_half, Bodies::reciprocal_inertia(inertia), ang_mom);
+    let w_half = Bodies::omega_from(q_half, inv_inertia, ang_mom);
     q_half = (q_half + omega_times(w_half, q_half) * (0.5 * dtq)).normalize();
     (q_half * 2.0 - q_full).normalize()
 }
@@ -60,7 +61,8 @@ pub fn no_squish(q: DQuat, ang_mom: DVec3, inertia: DVec3, dt_s: f64) -> DQuat {
     q.normalize()
 }
 
-/// Advances one body's orientation.
+/// Advances one body's orientation (`inv_inertia`: the reciprocal principal moments, as
+/// [`Bodies::reciprocal_inertia`] gives them).
 ///
 /// For isotropic bodies ω is constant during the drift and the orientation has no effect on the
 /// dynamics, so the cheap midpoint update q ← normalise(q + ½ dt ω∘q) is used (second order in ω dt).
@@ -70,7 +72,7 @@ pub fn rotate_body(
     q: DQuat,
     ang_mom: DVec3,
     omega: DVec3,
-    inertia: DVec3,
+    (inertia, inv_inertia): (DVec3, DVec3),
     dt_s: f64,
 ) -> DQuat {
     let isotropic = inertia.x == inertia.y && inertia.y == inertia.z;
@@ -78,7 +80,7 @@ pub fn rotate_body(
         return (q + omega_times(omega, q) * (0.5 * dt_s)).normalize();
     }
     match scheme {
-        RotationScheme::Richardson => richardson(q, ang_mom, omega, inertia, dt_s),
+        RotationScheme::Richardson => richardson(q, ang_mom, omega, inv_inertia, dt_s),
         RotationScheme::NoSquish => no_squish(q, ang_mom, inertia, dt_s),
     }
 }

@@ -490,28 +490,32 @@ impl World {
                 x[k] += v[k] * dt;
                 let inv = inv_inertia[b];
                 let clump = sphere_count[b] > 1;
+                let inertia = (inertia_kg_m2[b], inv);
+                // The rotation matrix A of a clump's new orientation, built once: it places all the
+                // clump's spheres (cheaper than a quaternion rotation per sphere) and gives I_world⁻¹.
+                let mut rotation = None;
                 if inv.x == inv.y && inv.y == inv.z {
                     // Isotropic: ω = L/I needs no orientation, and a lone sphere's orientation is
                     // invisible, so only clumps carry theirs along.
                     w[k] = l[k] * inv.x;
                     if clump {
-                        q[k] = rotate_body(scheme, q[k], l[k], w[k], inertia_kg_m2[b], dt);
+                        q[k] = rotate_body(scheme, q[k], l[k], w[k], inertia, dt);
+                        rotation = Some(DMat3::from_quat(q[k]));
                     }
                 } else {
                     // ω = I_world⁻¹ L with I_world⁻¹ = A diag(1/I) Aᵀ built once per orientation: one
                     // matrix serves the start of this rotation, its end and the second kick.
                     let w_start = iw[k] * l[k];
-                    q[k] = rotate_body(scheme, q[k], l[k], w_start, inertia_kg_m2[b], dt);
-                    iw[k] = world_inverse_inertia(q[k], inv);
+                    q[k] = rotate_body(scheme, q[k], l[k], w_start, inertia, dt);
+                    let a = DMat3::from_quat(q[k]);
+                    iw[k] = inverse_inertia_in_world(a, inv);
                     w[k] = iw[k] * l[k];
+                    rotation = Some(a);
                 }
                 wu[k] = unit_or_zero(w[k]);
                 let first = first_sphere[b] as usize;
                 let spheres = first..first + sphere_count[b] as usize;
-                if clump {
-                    // One rotation matrix per body places all its spheres (cheaper than a quaternion
-                    // rotation per sphere).
-                    let a = DMat3::from_quat(q[k]);
+                if let Some(a) = rotation {
                     for s in spheres {
                         let arm = a * offset[s];
                         sx[s - s0] = x[k] + arm;
@@ -827,8 +831,18 @@ fn pair_block(
 
 /// A diag(1/I) Aᵀ, the inverse inertia tensor in the world frame (A = the body's rotation), 1/(kg·m²).
 fn world_inverse_inertia(q: DQuat, inv_inertia: DVec3) -> DMat3 {
-    let a = DMat3::from_quat(q);
-    a * DMat3::from_diagonal(inv_inertia) * a.transpose()
+    inverse_inertia_in_world(DMat3::from_quat(q), inv_inertia)
+}
+
+/// A diag(1/I) Aᵀ for a given rotation matrix A; A diag(1/I) scales A's columns.
+#[inline]
+fn inverse_inertia_in_world(a: DMat3, inv_inertia: DVec3) -> DMat3 {
+    let scaled = DMat3::from_cols(
+        a.x_axis * inv_inertia.x,
+        a.y_axis * inv_inertia.y,
+        a.z_axis * inv_inertia.z,
+    );
+    scaled * a.transpose()
 }
 
 /// The larger overlap fraction; equal fractions go to the lower pair index (deterministic reductions).
