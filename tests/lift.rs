@@ -128,6 +128,53 @@ fn a_cancelled_run_leaves_no_recording() {
     std::fs::remove_dir_all(&out).ok();
 }
 
+/// A lift of 1200 spheres, large enough that the world re-stores its bodies in spatial order at rebuilds
+/// (body indices change, ids do not): the last recorded frame still puts every sphere where the final world
+/// has it (to f32 precision, 1e-6 m here), because frames store bodies by id with their own scale.
+#[test]
+fn recordings_follow_bodies_through_renumbering() {
+    let preset = tiny(&["particles.count=120", "cylinder.lift_speed_m_s=0.1"]);
+    let (frames, header) = (std::sync::Mutex::new(Vec::new()), std::sync::Mutex::new(None));
+    let mut sink = |e: repose::experiment::lift::FrameEvent| match e {
+        repose::experiment::lift::FrameEvent::Header(h) => *header.lock().unwrap() = Some(h),
+        repose::experiment::lift::FrameEvent::Frame(f) => frames.lock().unwrap().push(f),
+    };
+    let outcome = run_lift(
+        &preset,
+        LiftOptions {
+            recording: None,
+            cancel: None,
+            frames: Some(&mut sink),
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    let world = &outcome.world;
+    let renumbered = (0..world.bodies.len())
+        .filter(|&id| world.body_index(id) != id)
+        .count();
+    assert!(renumbered > 20, "only {renumbered} bodies changed index: nothing tested");
+    let header = header.into_inner().unwrap().unwrap();
+    let frames = frames.into_inner().unwrap();
+    let last = frames.last().unwrap();
+    let key = |p: glam::DVec3| [p.x, p.y, p.z].map(|c| (c * 1e5).round() as i64);
+    let mut recorded: Vec<_> = last
+        .spheres(&header)
+        .iter()
+        .map(|(p, r)| (p.as_dvec3(), f64::from(*r)))
+        .collect();
+    let mut actual = repose::experiment::heap::heap_spheres(world);
+    assert_eq!(recorded.len(), actual.len());
+    recorded.sort_by_key(|(p, _)| key(*p));
+    actual.sort_by_key(|(p, _)| key(*p));
+    for ((p, r), (q, s)) in recorded.iter().zip(&actual) {
+        assert!(
+            (*p - *q).length() < 1e-6 && (r - s).abs() < 1e-7,
+            "recorded sphere at {p} r {r}, world sphere at {q} r {s}"
+        );
+    }
+}
+
 /// The error message of a tiny run with these overrides (empty if the run succeeded).
 fn run_error(sets: &[&str]) -> String {
     run_and_measure(&tiny(sets), None, 1, None, &mut |_| {})
