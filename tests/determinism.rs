@@ -190,7 +190,10 @@ fn renumbering_changes_only_the_order_of_sums() {
         .filter(|&id| spatial.body_index(id) != id)
         .count();
     assert!(moved > 100, "only {moved} of 240 bodies were renumbered");
-    assert!(most_contacts > 20, "at most {most_contacts} contacts: nothing tested");
+    assert!(
+        most_contacts > 20,
+        "at most {most_contacts} contacts: nothing tested"
+    );
     assert_eq!(plain.last_pair_contacts, spatial.last_pair_contacts);
     assert_eq!(plain.last_wall_contacts, spatial.last_wall_contacts);
     let offset = largest_offset(&plain, &spatial);
@@ -202,4 +205,3 @@ fn renumbering_changes_only_the_order_of_sums() {
         assert_eq!(plain.bodies.mass_kg[p], spatial.bodies.mass_kg[s]);
     }
 }
-

@@ -134,7 +134,10 @@ fn a_cancelled_run_leaves_no_recording() {
 #[test]
 fn recordings_follow_bodies_through_renumbering() {
     let preset = tiny(&["particles.count=120", "cylinder.lift_speed_m_s=0.1"]);
-    let (frames, header) = (std::sync::Mutex::new(Vec::new()), std::sync::Mutex::new(None));
+    let (frames, header) = (
+        std::sync::Mutex::new(Vec::new()),
+        std::sync::Mutex::new(None),
+    );
     let mut sink = |e: repose::experiment::lift::FrameEvent| match e {
         repose::experiment::lift::FrameEvent::Header(h) => *header.lock().unwrap() = Some(h),
         repose::experiment::lift::FrameEvent::Frame(f) => frames.lock().unwrap().push(f),
@@ -153,7 +156,10 @@ fn recordings_follow_bodies_through_renumbering() {
     let renumbered = (0..world.bodies.len())
         .filter(|&id| world.body_index(id) != id)
         .count();
-    assert!(renumbered > 20, "only {renumbered} bodies changed index: nothing tested");
+    assert!(
+        renumbered > 20,
+        "only {renumbered} bodies changed index: nothing tested"
+    );
     let header = header.into_inner().unwrap().unwrap();
     let frames = frames.into_inner().unwrap();
     let last = frames.last().unwrap();

@@ -280,7 +280,10 @@ impl NeighborList {
             (&self.pair_keys, &self.pair_flipped, &self.history),
             (&pair_keys, &pair_flipped),
         );
-        self.wall_history = carry_history((&self.wall_keys, &[], &self.wall_history), (&wall_keys, &[]));
+        self.wall_history = carry_history(
+            (&self.wall_keys, &[], &self.wall_history),
+            (&wall_keys, &[]),
+        );
         self.pair_keys = pair_keys;
         self.pair_flipped = pair_flipped;
         self.wall_keys = wall_keys;
@@ -369,7 +372,8 @@ fn carry_history(
             && old_keys[k].0 == key
             && let Some(h) = old_history.get(old_keys[k].1 as usize)
         {
-            out[pos as usize] = if flipped(old_flipped, old_keys[k].1) == flipped(new_flipped, pos) {
+            out[pos as usize] = if flipped(old_flipped, old_keys[k].1) == flipped(new_flipped, pos)
+            {
                 *h
             } else {
                 h.seen_from_other_side()
