@@ -15,24 +15,22 @@ use repose::dem::{BodySpec, ClumpTemplate, Interaction, Material, PairTable, Wor
 const R: f64 = 0.005;
 
 fn world(with_sweeper: bool) -> World {
+    // One soft material (no walls here), with friction high enough to keep the contact partly sticking.
     let mut table = PairTable::default();
-    let coal = table.add_material(Material {
+    let soft = table.add_material(Material {
         poisson: 0.3,
         shear_modulus_pa: 2e7,
         density_kg_m3: 1500.0,
     });
-    let steel = table.add_material(Material {
-        poisson: 0.29,
-        shear_modulus_pa: 8e8,
-        density_kg_m3: 7800.0,
-    });
-    let friction = Interaction {
-        restitution: 0.5,
-        static_friction: 0.5,
-        rolling_friction: 0.0,
-    };
-    table.set_interaction(coal, coal, &friction);
-    table.set_interaction(coal, steel, &friction);
+    table.set_interaction(
+        soft,
+        soft,
+        &Interaction {
+            restitution: 0.5,
+            static_friction: 0.5,
+            rolling_friction: 0.0,
+        },
+    );
     let mut w = World::new(
         table,
         WorldConfig {
@@ -47,7 +45,7 @@ fn world(with_sweeper: bool) -> World {
         mass_properties: &mp,
         radii_m: &[R],
         density_kg_m3: 1500.0,
-        material: coal,
+        material: soft,
         position: pos,
         orientation: DQuat::IDENTITY,
         velocity,
