@@ -173,10 +173,10 @@ fn largest_offset(a: &World, b: &World) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The renumbered world follows the one in creation order: the only difference is the order of the sums,
-/// which puts round-off (1e-16 relative) into a chaotic granular flow. Over 400 steps (8 ms, the first
-/// impacts on the plate and the wall) that grows to well under a nanometre; a lost or misplaced contact,
-/// force or history would move bodies by micrometres at once (a contact's overlap is ~10 µm).
+/// The renumbered world follows the one in creation order: the only difference is the order of sums,
+/// which can put round-off into a chaotic flow, so 1e-9 m is allowed over these 400 steps (8 ms); measured:
+/// 0 m, the sums here having too few terms for their order to matter. A misplaced contact, force or
+/// history is caught at once: with the history sign bug of 2026-12-14 the two worlds were 3.7 cm apart.
 #[test]
 fn renumbering_changes_only_the_order_of_sums() {
     let (mut plain, mut spatial) = (world(false), world(true));

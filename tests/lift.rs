@@ -163,19 +163,18 @@ fn recordings_follow_bodies_through_renumbering() {
     let header = header.into_inner().unwrap().unwrap();
     let frames = frames.into_inner().unwrap();
     let last = frames.last().unwrap();
-    let key = |p: glam::DVec3| [p.x, p.y, p.z].map(|c| (c * 1e5).round() as i64);
-    let mut recorded: Vec<_> = last
-        .spheres(&header)
-        .iter()
-        .map(|(p, r)| (p.as_dvec3(), f64::from(*r)))
-        .collect();
-    let mut actual = repose::experiment::heap::heap_spheres(world);
+    let recorded = last.spheres(&header);
+    let actual = repose::experiment::heap::heap_spheres(world);
     assert_eq!(recorded.len(), actual.len());
-    recorded.sort_by_key(|(p, _)| key(*p));
-    actual.sort_by_key(|(p, _)| key(*p));
-    for ((p, r), (q, s)) in recorded.iter().zip(&actual) {
+    // Each recorded sphere against the world's nearest one (no ordering assumed; 1200 x 1200 distances).
+    for (p, r) in &recorded {
+        let (p, r) = (p.as_dvec3(), f64::from(*r));
+        let (q, s) = actual
+            .iter()
+            .min_by(|a, b| (a.0 - p).length().total_cmp(&(b.0 - p).length()))
+            .unwrap();
         assert!(
-            (*p - *q).length() < 1e-6 && (r - s).abs() < 1e-7,
+            (p - *q).length() < 1e-6 && (r - s).abs() < 1e-7,
             "recorded sphere at {p} r {r}, world sphere at {q} r {s}"
         );
     }

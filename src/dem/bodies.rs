@@ -98,11 +98,18 @@ impl Bodies {
         self.pos.is_empty()
     }
 
+    /// True when all three principal moments (or their reciprocals) are equal: ω = L/I then needs no
+    /// orientation.
+    #[inline]
+    pub fn is_isotropic(moments: DVec3) -> bool {
+        moments.x == moments.y && moments.y == moments.z
+    }
+
     /// Angular velocity from world angular momentum: ω = A I⁻¹ Aᵀ L, with `inv_inertia` the reciprocal
     /// principal moments (zero moments give zero components).
     #[inline]
     pub fn omega_from(quat: DQuat, inv_inertia: DVec3, ang_mom: DVec3) -> DVec3 {
-        if inv_inertia.x == inv_inertia.y && inv_inertia.y == inv_inertia.z {
+        if Self::is_isotropic(inv_inertia) {
             return ang_mom * inv_inertia.x;
         }
         quat * (inv_inertia * (quat.inverse() * ang_mom))

@@ -75,8 +75,7 @@ pub fn rotate_body(
     (inertia, inv_inertia): (DVec3, DVec3),
     dt_s: f64,
 ) -> DQuat {
-    let isotropic = inertia.x == inertia.y && inertia.y == inertia.z;
-    if isotropic {
+    if Bodies::is_isotropic(inertia) {
         return (q + omega_times(omega, q) * (0.5 * dt_s)).normalize();
     }
     match scheme {

@@ -349,7 +349,7 @@ type Key = ([u32; 2], u32);
 
 /// Keys with their positions, sorted by key.
 fn sorted_keys(keys: impl Iterator<Item = [u32; 2]>) -> Vec<Key> {
-    let mut v: Vec<([u32; 2], u32)> = keys.enumerate().map(|(k, key)| (key, k as u32)).collect();
+    let mut v: Vec<Key> = keys.enumerate().map(|(k, key)| (key, k as u32)).collect();
     v.sort_unstable();
     v
 }

@@ -32,12 +32,13 @@ pub fn spatial_order(bodies: &Bodies, slot_of_sphere: &[u32]) -> Option<Vec<u32>
     Some(order)
 }
 
-fn permuted<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
-    order.iter().map(|&k| v[k as usize]).collect()
+fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+    *v = order.iter().map(|&k| v[k as usize]).collect();
 }
 
 /// Re-stores bodies in `order` (old index per new position) and their spheres in the same order, each
-/// body's spheres contiguous and in their template order.
+/// body's spheres contiguous and in their template order. The structs are taken apart field by field with
+/// no `..`, so a field added to `Bodies` or `Spheres` does not compile until it is placed here too.
 pub fn apply(bodies: &mut Bodies, spheres: &mut Spheres, order: &[u32]) {
     let sphere_order: Vec<u32> = order
         .iter()
@@ -46,43 +47,66 @@ pub fn apply(bodies: &mut Bodies, spheres: &mut Spheres, order: &[u32]) {
             first..first + bodies.sphere_count[b as usize]
         })
         .collect();
-    let b = &mut *bodies;
-    b.pos = permuted(&b.pos, order);
-    b.quat = permuted(&b.quat, order);
-    b.vel = permuted(&b.vel, order);
-    b.ang_mom = permuted(&b.ang_mom, order);
-    b.omega = permuted(&b.omega, order);
-    b.mass_kg = permuted(&b.mass_kg, order);
-    b.inertia_kg_m2 = permuted(&b.inertia_kg_m2, order);
-    b.inv_inertia = permuted(&b.inv_inertia, order);
-    b.inv_mass = permuted(&b.inv_mass, order);
-    b.force = permuted(&b.force, order);
-    b.torque = permuted(&b.torque, order);
-    b.applied_force = permuted(&b.applied_force, order);
-    b.sphere_count = permuted(&b.sphere_count, order);
-    b.active = permuted(&b.active, order);
-    b.tag = permuted(&b.tag, order);
-    b.id = permuted(&b.id, order);
-    let mut first = 0u32;
-    b.first_sphere = b
-        .sphere_count
+    let Bodies {
+        pos,
+        quat,
+        vel,
+        ang_mom,
+        omega,
+        mass_kg,
+        inertia_kg_m2,
+        inv_inertia,
+        inv_mass,
+        force,
+        torque,
+        applied_force,
+        first_sphere,
+        sphere_count,
+        active,
+        tag,
+        id,
+    } = bodies;
+    permute(pos, order);
+    permute(quat, order);
+    permute(vel, order);
+    permute(ang_mom, order);
+    permute(omega, order);
+    permute(mass_kg, order);
+    permute(inertia_kg_m2, order);
+    permute(inv_inertia, order);
+    permute(inv_mass, order);
+    permute(force, order);
+    permute(torque, order);
+    permute(applied_force, order);
+    permute(sphere_count, order);
+    permute(active, order);
+    permute(tag, order);
+    permute(id, order);
+    let mut next = 0u32;
+    *first_sphere = sphere_count
         .iter()
         .map(|&n| {
-            let f = first;
-            first += n;
-            f
+            next += n;
+            next - n
         })
         .collect();
 
-    let s = &mut *spheres;
-    s.offset = permuted(&s.offset, &sphere_order);
-    s.radius_m = permuted(&s.radius_m, &sphere_order);
-    s.material = permuted(&s.material, &sphere_order);
-    s.pos = permuted(&s.pos, &sphere_order);
-    s.vel = permuted(&s.vel, &sphere_order);
-    s.id = permuted(&s.id, &sphere_order);
-    s.body = b
-        .sphere_count
+    let Spheres {
+        body,
+        offset,
+        radius_m,
+        material,
+        pos,
+        vel,
+        id,
+    } = spheres;
+    permute(offset, &sphere_order);
+    permute(radius_m, &sphere_order);
+    permute(material, &sphere_order);
+    permute(pos, &sphere_order);
+    permute(vel, &sphere_order);
+    permute(id, &sphere_order);
+    *body = sphere_count
         .iter()
         .enumerate()
         .flat_map(|(k, &n)| std::iter::repeat_n(k as u32, n as usize))

@@ -18,7 +18,7 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::{DMat3, DQuat, DVec3};
+use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
@@ -58,15 +58,16 @@ pub struct WorldConfig {
     /// Bodies whose centre of mass falls below this height are removed, m.
     pub kill_below_z_m: Option<f64>,
     /// Worlds with fewer spheres step on one thread (a thread team costs more than it saves there).
-    #[serde(default = "default_parallel_min_spheres")]
+    #[serde(default = "default_large_world_spheres")]
     pub parallel_min_spheres: usize,
     /// Worlds with at least this many spheres re-store their bodies in spatial order at neighbour
     /// rebuilds (`renumber.rs`), so body indices change; ids ([`World::body_index`]) do not.
-    #[serde(default = "default_parallel_min_spheres")]
+    #[serde(default = "default_large_world_spheres")]
     pub spatial_order_min_spheres: usize,
 }
 
-fn default_parallel_min_spheres() -> usize {
+/// Where a world counts as large: it steps on the thread team and is kept in spatial order.
+fn default_large_world_spheres() -> usize {
     1000
 }
 
@@ -80,8 +81,8 @@ impl Default for WorldConfig {
             skin_m: 1e-3,
             rolling_limiter: None,
             kill_below_z_m: None,
-            parallel_min_spheres: default_parallel_min_spheres(),
-            spatial_order_min_spheres: default_parallel_min_spheres(),
+            parallel_min_spheres: default_large_world_spheres(),
+            spatial_order_min_spheres: default_large_world_spheres(),
         }
     }
 }
@@ -116,6 +117,34 @@ pub struct PhaseTimes {
     pub walls: Duration,
     /// Summation onto bodies and the second kick.
     pub accumulate: Duration,
+}
+
+/// One number per step phase (seconds, or ns per sphere-step), as the CLI's JSON reports them.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct PerPhase {
+    /// Kick, drift, rotation and sphere placement.
+    pub integrate: f64,
+    /// Rebuild checks and rebuilds.
+    pub neighbor: f64,
+    /// Sphere–sphere contacts.
+    pub pairs: f64,
+    /// Gathering sphere states and sphere–wall contacts.
+    pub walls: f64,
+    /// Summation onto bodies and the second kick.
+    pub accumulate: f64,
+}
+
+impl PhaseTimes {
+    /// Each phase's time since `earlier` (for example `PhaseTimes::default()`), converted by `f`.
+    pub fn since(&self, earlier: &PhaseTimes, f: impl Fn(Duration) -> f64) -> PerPhase {
+        PerPhase {
+            integrate: f(self.integrate - earlier.integrate),
+            neighbor: f(self.neighbor - earlier.neighbor),
+            pairs: f(self.pairs - earlier.pairs),
+            walls: f(self.walls - earlier.walls),
+            accumulate: f(self.accumulate - earlier.accumulate),
+        }
+    }
 }
 
 /// Work shares of the team and the ranges each phase cuts its arrays into, fixed between layout changes
@@ -343,7 +372,7 @@ impl World {
         self.load.resize(m, SphereLoad::default());
         self.omega_unit = self.bodies.omega.iter().map(|&w| unit_or_zero(w)).collect();
         self.inv_inertia_world = (self.bodies.quat.iter().zip(&self.bodies.inv_inertia))
-            .map(|(&q, &inv)| world_inverse_inertia(q, inv))
+            .map(|(&q, &inv)| inverse_inertia_in_world(DMat3::from_quat(q), inv))
             .collect();
         self.shares.team_size = 0;
         self.dirty = false;
@@ -494,7 +523,7 @@ impl World {
                 // The rotation matrix A of a clump's new orientation, built once: it places all the
                 // clump's spheres (cheaper than a quaternion rotation per sphere) and gives I_world⁻¹.
                 let mut rotation = None;
-                if inv.x == inv.y && inv.y == inv.z {
+                if Bodies::is_isotropic(inv) {
                     // Isotropic: ω = L/I needs no orientation, and a lone sphere's orientation is
                     // invisible, so only clumps carry theirs along.
                     w[k] = l[k] * inv.x;
@@ -774,7 +803,7 @@ impl World {
                     v[k] += f * (h * inv_mass[b]);
                     l[k] += t * h;
                     let inv = inv_inertia[b];
-                    w[k] = if inv.x == inv.y && inv.y == inv.z {
+                    w[k] = if Bodies::is_isotropic(inv) {
                         l[k] * inv.x
                     } else {
                         inv_inertia_world[b] * l[k]
@@ -829,12 +858,8 @@ fn pair_block(
     (contacts, worst)
 }
 
-/// A diag(1/I) Aᵀ, the inverse inertia tensor in the world frame (A = the body's rotation), 1/(kg·m²).
-fn world_inverse_inertia(q: DQuat, inv_inertia: DVec3) -> DMat3 {
-    inverse_inertia_in_world(DMat3::from_quat(q), inv_inertia)
-}
-
-/// A diag(1/I) Aᵀ for a given rotation matrix A; A diag(1/I) scales A's columns.
+/// A diag(1/I) Aᵀ, the inverse inertia tensor in the world frame (A = the body's rotation matrix),
+/// 1/(kg·m²); A diag(1/I) scales A's columns.
 #[inline]
 fn inverse_inertia_in_world(a: DMat3, inv_inertia: DVec3) -> DMat3 {
     let scaled = DMat3::from_cols(

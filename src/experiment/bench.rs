@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::dem::material::check_range;
 use crate::dem::walls::{Wall, WallShape};
-use crate::dem::world::PhaseTimes;
+use crate::dem::world::{PerPhase, PhaseTimes};
 use crate::dem::{
     BodySpec, ClumpTemplate, DemError, Interaction, Material, PairTable, World, WorldConfig,
 };
@@ -69,21 +69,6 @@ pub const BOX_HALF_M: f64 = 0.08;
 /// Time step, s (0.18 of the Rayleigh step).
 pub const BED_DT_S: f64 = 1e-5;
 
-/// Nanoseconds per sphere-step of each phase.
-#[derive(Clone, Debug, Serialize)]
-pub struct PhaseBreakdown {
-    /// Integration and sphere placement.
-    pub integrate: f64,
-    /// Neighbour search.
-    pub neighbor: f64,
-    /// Sphere–sphere contacts.
-    pub pairs: f64,
-    /// Sphere–wall contacts.
-    pub walls: f64,
-    /// Summation and second kick.
-    pub accumulate: f64,
-}
-
 /// What `repose bench` reports.
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchResult {
@@ -112,7 +97,7 @@ pub struct BenchResult {
     /// Wall time of the timed steps, s.
     pub timed_wall_s: f64,
     /// Per-phase cost of the timed steps, ns per sphere-step.
-    pub phases_ns_per_sphere_step: PhaseBreakdown,
+    pub phases_ns_per_sphere_step: PerPhase,
 }
 
 /// Builds the bed with spheres at random non-overlapping places (not settled).
@@ -257,12 +242,6 @@ pub fn run_bench(setup: &BenchSetup, threads: usize) -> Result<BenchResult, DemE
             .fold(f64::NEG_INFINITY, f64::max),
         settle_wall_s,
         timed_wall_s: timed.as_secs_f64(),
-        phases_ns_per_sphere_step: PhaseBreakdown {
-            integrate: per_sphere_step(after.integrate - before.integrate, sphere_steps),
-            neighbor: per_sphere_step(after.neighbor - before.neighbor, sphere_steps),
-            pairs: per_sphere_step(after.pairs - before.pairs, sphere_steps),
-            walls: per_sphere_step(after.walls - before.walls, sphere_steps),
-            accumulate: per_sphere_step(after.accumulate - before.accumulate, sphere_steps),
-        },
+        phases_ns_per_sphere_step: after.since(&before, |d| per_sphere_step(d, sphere_steps)),
     })
 }

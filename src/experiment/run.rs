@@ -7,6 +7,7 @@ use serde::Serialize;
 use super::heap::{FlankRecord, flank_records, heap_spheres, measure_views, overlay_png};
 use super::lift::{LiftOptions, PhaseMark, Progress, RunError, run_lift};
 use super::preset::LoadedPreset;
+use crate::dem::world::{PerPhase, PhaseTimes};
 use crate::fsutil::atomic_write;
 use crate::imaging::{Band, ImagingError};
 
@@ -42,36 +43,9 @@ pub struct RunResult {
     /// Phase starts.
     pub phases: Vec<PhaseMark>,
     /// Wall time of the engine's step phases over the whole run, s (where the time went).
-    pub engine_phases_s: EnginePhases,
+    pub engine_phases_s: PerPhase,
     /// Files written.
     pub files: Vec<PathBuf>,
-}
-
-/// Wall time per step phase, s (see `dem::world::PhaseTimes`).
-#[derive(Clone, Debug, Serialize)]
-pub struct EnginePhases {
-    /// Kick, drift, rotation, sphere placement.
-    pub integrate: f64,
-    /// Neighbour-list rebuilds.
-    pub neighbor: f64,
-    /// Sphere–sphere contacts.
-    pub pairs: f64,
-    /// State gathering and sphere–wall contacts.
-    pub walls: f64,
-    /// Summation onto bodies and the second kick.
-    pub accumulate: f64,
-}
-
-impl From<&crate::dem::world::PhaseTimes> for EnginePhases {
-    fn from(t: &crate::dem::world::PhaseTimes) -> Self {
-        Self {
-            integrate: t.integrate.as_secs_f64(),
-            neighbor: t.neighbor.as_secs_f64(),
-            pairs: t.pairs.as_secs_f64(),
-            walls: t.walls.as_secs_f64(),
-            accumulate: t.accumulate.as_secs_f64(),
-        }
-    }
 }
 
 /// Errors of a whole run.
@@ -153,7 +127,7 @@ pub fn run_and_measure_with(
         heap_height_m: views.iter().map(|v| v.measurement.height).collect(),
         band_m: views.iter().map(|v| v.measurement.band).collect(),
         phases: outcome.phases.clone(),
-        engine_phases_s: EnginePhases::from(&w.times),
+        engine_phases_s: w.times.since(&PhaseTimes::default(), |d| d.as_secs_f64()),
         files: outcome.recording.iter().cloned().collect(),
     };
     if let Some(dir) = out {
