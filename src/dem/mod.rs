@@ -10,6 +10,7 @@ pub mod integrate;
 pub mod material;
 pub mod mixing;
 pub mod neighbor;
+mod pair_kernel;
 pub mod renumber;
 pub mod team;
 pub mod timestep;

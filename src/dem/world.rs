@@ -23,12 +23,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
 use crate::dem::contact::{
-    ContactHistory, ContactModel, ContactSide, sphere_sphere, sphere_wall, sphere_wall_with_normal,
-    unit_or_zero,
+    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryLanes, sphere_wall,
+    sphere_wall_with_normal, unit_or_zero,
 };
 use crate::dem::integrate::{RotationScheme, rotate_body};
-use crate::dem::mixing::{PairParams, PairTable};
+use crate::dem::mixing::PairTable;
 use crate::dem::neighbor::NeighborList;
+use crate::dem::pair_kernel::{PairBlock, pair_block};
 use crate::dem::renumber;
 use crate::dem::team::{Team, balanced_ranges};
 use crate::dem::walls::{Wall, WallTouch};
@@ -90,18 +91,18 @@ impl Default for WorldConfig {
 /// What the contact kernels need of one sphere, gathered once per step in slot order: one packed record
 /// per sphere instead of nine scattered arrays read for every contact side.
 #[derive(Clone, Copy, Debug)]
-struct Kin {
-    side: ContactSide,
-    material: u32,
+pub(crate) struct Kin {
+    pub(crate) side: ContactSide,
+    pub(crate) material: u32,
 }
 
 /// Contact loads summed onto one sphere (slot order): force, tangential torque about the sphere centre,
 /// rolling torque on its body.
 #[derive(Clone, Copy, Debug, Default)]
-struct SphereLoad {
-    force: DVec3,
-    torque: DVec3,
-    roll: DVec3,
+pub(crate) struct SphereLoad {
+    pub(crate) force: DVec3,
+    pub(crate) torque: DVec3,
+    pub(crate) roll: DVec3,
 }
 
 /// Wall-clock time spent in each phase since the world was made.
@@ -203,6 +204,9 @@ pub struct World {
     pub times: PhaseTimes,
     neighbors: NeighborList,
     kin: Vec<Kin>,
+    /// Centre and radius per slot (x, y, z, R), a copy of `kin` that the touch test of the pair
+    /// kernel reads: four pairs' worth per cache line instead of one.
+    balls: Vec<[f64; 4]>,
     load: Vec<SphereLoad>,
     /// ω/|ω| per body, set with ω in the first phase.
     omega_unit: Vec<DVec3>,
@@ -211,7 +215,8 @@ pub struct World {
     include: Vec<bool>,
     /// Current index of each body id.
     index_of_id: Vec<u32>,
-    dense: Vec<PairParams>,
+    /// Per material pair (row-major), the coefficients the contact stages read.
+    dense: Vec<Coefficients>,
     shares: Shares,
     team: Option<Arc<Team>>,
     dirty: bool,
@@ -232,19 +237,10 @@ fn split_ranges<'a, T>(mut s: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a
     out
 }
 
-/// One block of a pair phase: its pairs, their history, and the loads of the slots they can touch.
-struct PairBlock<'a> {
-    first_pair: usize,
-    pairs: &'a [[u32; 2]],
-    history: &'a mut [ContactHistory],
-    load_base: usize,
-    load: &'a mut [SphereLoad],
-}
-
 impl World {
     /// An empty world over the given materials.
     pub fn new(table: PairTable, config: WorldConfig) -> Self {
-        let dense = table.dense();
+        let dense = table.dense().iter().map(Coefficients::from).collect();
         Self {
             bodies: Bodies::default(),
             spheres: Spheres::default(),
@@ -260,6 +256,7 @@ impl World {
             worst_pair_overlap: (0.0, usize::MAX),
             times: PhaseTimes::default(),
             kin: Vec::new(),
+            balls: Vec::new(),
             load: Vec::new(),
             omega_unit: Vec::new(),
             inv_inertia_world: Vec::new(),
@@ -362,6 +359,7 @@ impl World {
         self.neighbors
             .rebuild(&self.spheres, &self.include, &self.walls);
         let m = self.neighbors.slots();
+        self.balls.resize(m, [0.0; 4]);
         self.kin.resize(
             m,
             Kin {
@@ -595,12 +593,13 @@ impl World {
         );
         let parts: Vec<_> = split_ranges(&mut self.kin, ranges)
             .into_iter()
+            .zip(split_ranges(&mut self.balls, ranges))
             .zip(split_ranges(&mut self.load, ranges))
             .zip(split_ranges(&mut nl.wall_history, wall_ranges))
             .zip(ranges.iter().zip(wall_ranges))
-            .map(|(((k, l), h), (&(a0, _), &(c0, _)))| (a0, c0, k, l, h))
+            .map(|((((k, g), l), h), (&(a0, _), &(c0, _)))| (a0, c0, k, g, l, h))
             .collect();
-        let results = team.map_parts(parts, |(a0, c0, kin, load, history)| {
+        let results = team.map_parts(parts, |(a0, c0, kin, balls, load, history)| {
             let mut contacts = 0usize;
             let mut moved = false;
             for k in 0..kin.len() {
@@ -620,6 +619,7 @@ impl World {
                     },
                     material: spheres.material[s] as u32,
                 };
+                balls[k] = [x.x, x.y, x.z, spheres.radius_m[s]];
                 moved |= (x - pos_at_build[a]).length_squared() > limit_sq;
                 let mut acc = SphereLoad::default();
                 let (c_lo, c_hi) = (wall_row_start[a] as usize, wall_row_start[a + 1] as usize);
@@ -642,10 +642,12 @@ impl World {
                         continue;
                     };
                     let p = &dense[kin[k].material as usize * n_mat + wall.material as usize];
-                    let f = model.evaluate(p, &mut scratch, h, dt);
-                    acc.force += f.force_i;
-                    acc.torque += f.torque_i;
-                    acc.roll += f.roll_i;
+                    let mut lanes = HistoryLanes::from(*h);
+                    let f = model.evaluate(p, &mut scratch, &mut lanes, dt);
+                    *h = lanes.into();
+                    acc.force += DVec3::from(f.force_i);
+                    acc.torque += DVec3::from(f.torque_i);
+                    acc.roll += DVec3::from(f.roll_i);
                     contacts += 1;
                 }
                 load[k] = acc;
@@ -690,7 +692,7 @@ impl World {
         let model = self.config.model;
         let n_mat = self.table.len();
         let dense = &self.dense;
-        let kin = &self.kin;
+        let (kin, balls) = (&self.kin, &self.balls);
         let nl = &mut self.neighbors;
         let phase = &self.shares.phases[parity];
         let pairs = &nl.pairs;
@@ -714,7 +716,7 @@ impl World {
             let mut contacts = 0usize;
             let mut worst = (0.0, usize::MAX);
             for block in blocks {
-                let (c, w) = pair_block(block, kin, dense, n_mat, &model, dt);
+                let (c, w) = pair_block(block, kin, balls, dense, n_mat, &model, dt);
                 contacts += c;
                 worst = worse(worst, w);
             }
@@ -812,50 +814,6 @@ impl World {
             }
         });
     }
-}
-
-/// The contacts of one block, in pair order, each added to both slots' loads.
-fn pair_block(
-    block: PairBlock<'_>,
-    kin: &[Kin],
-    dense: &[PairParams],
-    n_mat: usize,
-    model: &ContactModel,
-    dt: f64,
-) -> (usize, (f64, usize)) {
-    let PairBlock {
-        first_pair,
-        pairs,
-        history,
-        load_base,
-        load,
-    } = block;
-    let mut contacts = 0usize;
-    let mut worst = (0.0, usize::MAX);
-    for (k, (pair, h)) in pairs.iter().zip(history.iter_mut()).enumerate() {
-        let (a, b) = (pair[0] as usize, pair[1] as usize);
-        let (ka, kb) = (&kin[a], &kin[b]);
-        let Some(mut scratch) = sphere_sphere(&ka.side, &kb.side) else {
-            *h = ContactHistory::default();
-            continue;
-        };
-        let p = &dense[ka.material as usize * n_mat + kb.material as usize];
-        let frac = scratch.delta_n_m / ka.side.radius_m.min(kb.side.radius_m);
-        if frac > worst.0 {
-            worst = (frac, first_pair + k);
-        }
-        let f = model.evaluate(p, &mut scratch, h, dt);
-        let la = &mut load[a - load_base];
-        la.force += f.force_i;
-        la.torque += f.torque_i;
-        la.roll += f.roll_i;
-        let lb = &mut load[b - load_base];
-        lb.force -= f.force_i;
-        lb.torque += f.torque_j;
-        lb.roll += f.roll_j;
-        contacts += 1;
-    }
-    (contacts, worst)
 }
 
 /// A diag(1/I) Aᵀ, the inverse inertia tensor in the world frame (A = the body's rotation matrix),

@@ -4,6 +4,7 @@
 //! once per contact) and its slice of the per-contact [`ContactHistory`]. Sign conventions are those of
 //! physics.md §1.1: `en` points from body j to body i, forces are those acting on i.
 
+pub mod lanes;
 mod normal;
 mod rolling;
 mod tangential;
@@ -16,6 +17,7 @@ pub use rolling::{CdtOptions, EpsdOptions, LeverArm, RollingForce, RollingModel,
 pub use tangential::{CoulombReference, MindlinTangential};
 
 use crate::dem::mixing::PairParams;
+use lanes::{Batch, LANES, Real, Vec3, gather};
 
 /// The state of one side of a contact, as the geometry stage needs it.
 #[derive(Clone, Copy, Debug)]
@@ -51,55 +53,112 @@ impl ContactSide {
     }
 }
 
-/// Everything the stages share about one active contact.
+/// Everything the stages share about one active contact (or, with `T` = [`Batch`], about
+/// [`LANES`](lanes::LANES) contacts at once).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ContactScratch {
+pub struct ContactScratch<T = f64> {
     /// Unit normal from j to i.
-    pub en: DVec3,
+    pub en: Vec3<T>,
     /// Normal overlap δn, m (> 0).
-    pub delta_n_m: f64,
+    pub delta_n_m: T,
     /// Effective radius R*, m (wall: the sphere radius).
-    pub r_eff_m: f64,
-    /// Effective mass m*, kg (wall: the body mass).
-    pub m_eff_kg: f64,
+    pub r_eff_m: T,
+    /// √m* of the effective mass m*, kg^½ (wall: m* = the body mass).
+    pub sqrt_m_eff: T,
     /// Normal relative velocity vn = (v_i − v_j)·en, m/s (< 0 approaching).
-    pub vn_m_s: f64,
+    pub vn_m_s: T,
     /// Tangential relative velocity of the contact points, m/s.
-    pub vtr_m_s: DVec3,
+    pub vtr_m_s: Vec3<T>,
     /// Lever arms c = R − δn/2 from each centre to the contact point, m (c_j = 0 for a wall).
-    pub lever_i_m: f64,
+    pub lever_i_m: T,
     /// See `lever_i_m`.
-    pub lever_j_m: f64,
+    pub lever_j_m: T,
     /// Sphere radii, m (radius_j = 0 for a wall).
-    pub radius_i_m: f64,
+    pub radius_i_m: T,
     /// See `radius_i_m`.
-    pub radius_j_m: f64,
+    pub radius_j_m: T,
     /// Body masses, kg (`f64::INFINITY` for a wall).
-    pub mass_i_kg: f64,
+    pub mass_i_kg: T,
     /// See `mass_i_kg`.
-    pub mass_j_kg: f64,
+    pub mass_j_kg: T,
     /// Angular velocities of the two bodies, rad/s (zero for a wall).
-    pub omega_i: DVec3,
+    pub omega_i: Vec3<T>,
     /// See `omega_i`.
-    pub omega_j: DVec3,
+    pub omega_j: Vec3<T>,
     /// Unit angular velocities ω/|ω| of the two bodies (zero for ω = 0 or a wall).
-    pub omega_unit_i: DVec3,
+    pub omega_unit_i: Vec3<T>,
     /// See `omega_unit_i`.
-    pub omega_unit_j: DVec3,
+    pub omega_unit_j: Vec3<T>,
     /// Contact point minus each body's centre of mass, m.
-    pub com_to_contact_i: DVec3,
+    pub com_to_contact_i: Vec3<T>,
     /// See `com_to_contact_i`.
-    pub com_to_contact_j: DVec3,
-    /// True when j is a wall.
+    pub com_to_contact_j: Vec3<T>,
+    /// True when j is a wall (the same for every lane: pairs and walls are batched apart).
     pub is_wall: bool,
     /// √(R* δn), m, shared by the stiffnesses.
-    pub sqrt_r_delta: f64,
+    pub sqrt_r_delta: T,
+    /// (√(R* δn) m*)^½, shared by the two damping coefficients (see [`Coefficients`]).
+    pub damping_root: T,
     /// Elastic normal stiffness kn = (4/3) E* √(R* δn), N/m.
-    pub kn_n_m: f64,
+    pub kn_n_m: T,
     /// Elastic Hertz force kn δn, N.
-    pub fn_elastic_n: f64,
+    pub fn_elastic_n: T,
     /// Total normal force including damping, N (may be < 0 at the end of a damped contact).
-    pub fn_total_n: f64,
+    pub fn_total_n: T,
+}
+
+/// The pair parameters the stages read, per lane: [`PairParams`] with the damping prefactors worked out
+/// once per material pair instead of once per contact.
+#[derive(Clone, Copy, Debug)]
+pub struct Coefficients<T = f64> {
+    /// Effective Young's modulus E*, Pa.
+    pub e_eff_pa: T,
+    /// Effective shear modulus G*, Pa.
+    pub g_eff_pa: T,
+    /// −2 √(5/6) β √(2 E*), so that γ_n = this · (√(R* δn) m*)^½ equals −2 √(5/6) β √(S_n m*) with
+    /// S_n = 2 E* √(R* δn), kg^½ Pa^½ (≥ 0 because β ≤ 0).
+    pub normal_damping: T,
+    /// −2 √(5/6) β √(8 G*): the same for γ_t with S_t = 8 G* √(R* δn).
+    pub tangential_damping: T,
+    /// Coulomb friction coefficient μs.
+    pub static_friction: T,
+    /// Rolling friction coefficient μr.
+    pub rolling_friction: T,
+}
+
+impl From<&PairParams> for Coefficients<f64> {
+    fn from(p: &PairParams) -> Self {
+        let prefactor = -2.0 * normal::SQRT_FIVE_SIXTHS * p.beta;
+        Self {
+            e_eff_pa: p.e_eff_pa,
+            g_eff_pa: p.g_eff_pa,
+            normal_damping: prefactor * (2.0 * p.e_eff_pa).sqrt(),
+            tangential_damping: prefactor * (8.0 * p.g_eff_pa).sqrt(),
+            static_friction: p.static_friction,
+            rolling_friction: p.rolling_friction,
+        }
+    }
+}
+
+impl Coefficients<Batch> {
+    /// The same coefficients in every lane.
+    #[inline(always)]
+    pub fn splat(p: &Coefficients) -> Self {
+        Self::gather([p; LANES])
+    }
+
+    /// The coefficients of each lane's pair, packed.
+    #[inline(always)]
+    pub fn gather(p: [&Coefficients; LANES]) -> Self {
+        Self {
+            e_eff_pa: gather(p.map(|q| q.e_eff_pa)),
+            g_eff_pa: gather(p.map(|q| q.g_eff_pa)),
+            normal_damping: gather(p.map(|q| q.normal_damping)),
+            tangential_damping: gather(p.map(|q| q.tangential_damping)),
+            static_friction: gather(p.map(|q| q.static_friction)),
+            rolling_friction: gather(p.map(|q| q.rolling_friction)),
+        }
+    }
 }
 
 /// Per-contact memory carried between steps.
@@ -125,6 +184,55 @@ impl ContactHistory {
     }
 }
 
+/// A contact's history in the stages' number type.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HistoryLanes<T = f64> {
+    /// Mindlin tangential spring displacement s, m.
+    pub shear_m: Vec3<T>,
+    /// EPSD rolling spring torque, N·m.
+    pub roll_torque_nm: Vec3<T>,
+}
+
+impl From<ContactHistory> for HistoryLanes<f64> {
+    #[inline(always)]
+    fn from(h: ContactHistory) -> Self {
+        Self {
+            shear_m: h.shear_m.into(),
+            roll_torque_nm: h.roll_torque_nm.into(),
+        }
+    }
+}
+
+impl From<HistoryLanes<f64>> for ContactHistory {
+    #[inline(always)]
+    fn from(h: HistoryLanes<f64>) -> Self {
+        Self {
+            shear_m: h.shear_m.into(),
+            roll_torque_nm: h.roll_torque_nm.into(),
+        }
+    }
+}
+
+impl HistoryLanes<Batch> {
+    /// Each lane's history, packed.
+    #[inline(always)]
+    pub fn gather(h: [ContactHistory; LANES]) -> Self {
+        Self {
+            shear_m: Vec3::gather(h.map(|c| c.shear_m)),
+            roll_torque_nm: Vec3::gather(h.map(|c| c.roll_torque_nm)),
+        }
+    }
+
+    /// Lane `l`'s history.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> ContactHistory {
+        ContactHistory {
+            shear_m: self.shear_m.lane(l),
+            roll_torque_nm: self.roll_torque_nm.lane(l),
+        }
+    }
+}
+
 /// ω/|ω|, zero for ω = 0 (the CDT torque direction of the EDEM variant).
 #[inline]
 pub fn unit_or_zero(omega: DVec3) -> DVec3 {
@@ -136,19 +244,19 @@ pub fn unit_or_zero(omega: DVec3) -> DVec3 {
     }
 }
 
-/// Forces and torques of one contact.
+/// Forces and torques of one contact (or of each lane's contact).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PairForces {
+pub struct PairForces<T = f64> {
     /// Force on i (on j: the opposite), N.
-    pub force_i: DVec3,
+    pub force_i: Vec3<T>,
     /// Torque of the tangential force about i's sphere centre, N·m.
-    pub torque_i: DVec3,
+    pub torque_i: Vec3<T>,
     /// Torque of the tangential force about j's sphere centre, N·m.
-    pub torque_j: DVec3,
+    pub torque_j: Vec3<T>,
     /// Rolling-resistance torque on body i, N·m.
-    pub roll_i: DVec3,
+    pub roll_i: Vec3<T>,
     /// Rolling-resistance torque on body j, N·m.
-    pub roll_j: DVec3,
+    pub roll_j: Vec3<T>,
 }
 
 /// The composed contact model: Hertz normal, Mindlin tangential with history, a rolling model.
@@ -177,60 +285,137 @@ impl ContactModel {
         }
     }
 
-    /// Runs the stages in order on one contact and returns its forces.
+    /// True when a stage reads the contact point relative to the body centres (the CDT lever arm
+    /// `contact_to_com`).
+    pub fn needs_body_centres(&self) -> bool {
+        matches!(
+            self.rolling,
+            RollingModel::Cdt(CdtOptions {
+                lever_arm: LeverArm::ContactToCom,
+                ..
+            })
+        )
+    }
+
+    /// Runs the stages in order on one contact (or a batch) and returns its forces.
     #[inline(always)]
-    pub fn evaluate(
+    pub fn evaluate<T: Real>(
         &self,
-        params: &PairParams,
-        scratch: &mut ContactScratch,
-        history: &mut ContactHistory,
+        params: &Coefficients<T>,
+        scratch: &mut ContactScratch<T>,
+        history: &mut HistoryLanes<T>,
         dt_s: f64,
-    ) -> PairForces {
+    ) -> PairForces<T> {
+        let dt = T::splat(dt_s);
         self.normal.apply(params, scratch);
         let ft = self
             .tangential
-            .apply(params, scratch, &mut history.shear_m, dt_s);
-        let (roll_i, roll_j) =
-            self.rolling
-                .apply(params, scratch, &mut history.roll_torque_nm, dt_s);
+            .apply(params, scratch, &mut history.shear_m, dt);
+        let (roll_i, roll_j) = self
+            .rolling
+            .apply(params, scratch, &mut history.roll_torque_nm, dt);
         let en_x_ft = scratch.en.cross(ft);
         PairForces {
-            force_i: scratch.en * scratch.fn_total_n + ft,
-            torque_i: -scratch.lever_i_m * en_x_ft,
-            torque_j: -scratch.lever_j_m * en_x_ft,
+            force_i: scratch.en.scale(scratch.fn_total_n) + ft,
+            torque_i: en_x_ft.scale(scratch.lever_i_m.negate()),
+            torque_j: en_x_ft.scale(scratch.lever_j_m.negate()),
             roll_i,
             roll_j,
         }
     }
 }
 
-/// Geometry stage for two spheres: `None` when they do not overlap.
+/// One side of a contact in the stages' number type.
+#[derive(Clone, Copy, Debug)]
+pub struct Side<T> {
+    /// Sphere-element centre, m.
+    pub pos: Vec3<T>,
+    /// Velocity of the sphere-element centre, m/s.
+    pub vel: Vec3<T>,
+    /// Angular velocity of the owning body, rad/s.
+    pub omega: Vec3<T>,
+    /// ω/|ω| of the owning body.
+    pub omega_unit: Vec3<T>,
+    /// Sphere-element radius, m.
+    pub radius_m: T,
+    /// Mass of the whole owning body, kg.
+    pub body_mass_kg: T,
+    /// Centre of mass of the owning body, m.
+    pub body_com: Vec3<T>,
+}
+
+impl From<&ContactSide> for Side<f64> {
+    #[inline(always)]
+    fn from(c: &ContactSide) -> Self {
+        Self {
+            pos: c.pos.into(),
+            vel: c.vel.into(),
+            omega: c.omega.into(),
+            omega_unit: c.omega_unit.into(),
+            radius_m: c.radius_m,
+            body_mass_kg: c.body_mass_kg,
+            body_com: c.body_com.into(),
+        }
+    }
+}
+
+impl Side<Batch> {
+    /// Each lane's side, packed; the body centres only `with_com` (else zero: the default model never
+    /// reads them, see [`ContactModel::needs_body_centres`]).
+    #[inline(always)]
+    pub fn gather(c: [&ContactSide; LANES], with_com: bool) -> Self {
+        Self {
+            pos: Vec3::gather(c.map(|s| s.pos)),
+            vel: Vec3::gather(c.map(|s| s.vel)),
+            omega: Vec3::gather(c.map(|s| s.omega)),
+            omega_unit: Vec3::gather(c.map(|s| s.omega_unit)),
+            radius_m: gather(c.map(|s| s.radius_m)),
+            body_mass_kg: gather(c.map(|s| s.body_mass_kg)),
+            body_com: if with_com {
+                Vec3::gather(c.map(|s| s.body_com))
+            } else {
+                Vec3::zero()
+            },
+        }
+    }
+}
+
+/// True when two spheres, given as (x, y, z, R), overlap: |x_i − x_j| < R_i + R_j, and they are not at
+/// the same point (the one case without a normal). The batched kernel evaluates only such pairs.
+#[inline(always)]
+pub fn spheres_touch(i: [f64; 4], j: [f64; 4]) -> bool {
+    let d = [i[0] - j[0], i[1] - j[1], i[2] - j[2]];
+    let sum_r = i[3] + j[3];
+    let dist_sq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    (dist_sq < sum_r * sum_r) & (dist_sq != 0.0)
+}
+
+/// Geometry stage for two overlapping spheres (see [`spheres_touch`]):
 ///
 /// d = x_i − x_j, δn = R_i + R_j − |d|, en = d/|d|, c = R − δn/2,
-/// v_tr = v_t − (c_i ω_i + c_j ω_j) × en (physics.md §1.1).
+/// v_tr = v_t − (c_i ω_i + c_j ω_j) × en, R* = R_i R_j/(R_i + R_j), m* = m_i m_j/(m_i + m_j)
+/// (physics.md §1.1, §1.2).
 #[inline(always)]
-pub fn sphere_sphere(i: &ContactSide, j: &ContactSide) -> Option<ContactScratch> {
+pub fn sphere_sphere<T: Real>(i: &Side<T>, j: &Side<T>) -> ContactScratch<T> {
     let d = i.pos - j.pos;
     let sum_r = i.radius_m + j.radius_m;
-    let dist_sq = d.length_squared();
-    if dist_sq >= sum_r * sum_r || dist_sq == 0.0 {
-        return None;
-    }
-    let dist = dist_sq.sqrt();
-    let en = d / dist;
+    let dist = d.length_squared().sqrt();
+    let en = d.scale(T::splat(1.0) / dist);
     let delta_n = sum_r - dist;
-    let lever_i = i.radius_m - 0.5 * delta_n;
-    let lever_j = j.radius_m - 0.5 * delta_n;
+    let half = T::splat(0.5);
+    let lever_i = i.radius_m - half * delta_n;
+    let lever_j = j.radius_m - half * delta_n;
     let v_rel = i.vel - j.vel;
     let vn = v_rel.dot(en);
-    let vt = v_rel - vn * en;
-    let vtr = vt - (lever_i * i.omega + lever_j * j.omega).cross(en);
-    let contact = i.pos - lever_i * en;
-    Some(ContactScratch {
+    let vt = v_rel - en.scale(vn);
+    let vtr = vt - (i.omega.scale(lever_i) + j.omega.scale(lever_j)).cross(en);
+    let contact = i.pos - en.scale(lever_i);
+    let zero = T::splat(0.0);
+    ContactScratch {
         en,
         delta_n_m: delta_n,
         r_eff_m: i.radius_m * j.radius_m / sum_r,
-        m_eff_kg: i.body_mass_kg * j.body_mass_kg / (i.body_mass_kg + j.body_mass_kg),
+        sqrt_m_eff: (i.body_mass_kg * j.body_mass_kg / (i.body_mass_kg + j.body_mass_kg)).sqrt(),
         vn_m_s: vn,
         vtr_m_s: vtr,
         lever_i_m: lever_i,
@@ -246,8 +431,12 @@ pub fn sphere_sphere(i: &ContactSide, j: &ContactSide) -> Option<ContactScratch>
         com_to_contact_i: contact - i.body_com,
         com_to_contact_j: contact - j.body_com,
         is_wall: false,
-        ..Default::default()
-    })
+        sqrt_r_delta: zero,
+        damping_root: zero,
+        kn_n_m: zero,
+        fn_elastic_n: zero,
+        fn_total_n: zero,
+    }
 }
 
 /// Geometry stage for a sphere against a wall surface point `closest` moving at `wall_vel`:
@@ -260,7 +449,7 @@ pub fn sphere_wall(i: &ContactSide, closest: DVec3, wall_vel: DVec3) -> Option<C
         return None;
     }
     let dist = dist_sq.sqrt();
-    let en = d / dist;
+    let en = d * (1.0 / dist);
     Some(sphere_wall_with_normal(i, en, i.radius_m - dist, wall_vel))
 }
 
@@ -278,24 +467,24 @@ pub fn sphere_wall_with_normal(
     let vt = v_rel - vn * en;
     let vtr = vt - (lever_i * i.omega).cross(en);
     ContactScratch {
-        en,
+        en: en.into(),
         delta_n_m: delta_n,
         r_eff_m: i.radius_m,
-        m_eff_kg: i.body_mass_kg,
+        sqrt_m_eff: i.body_mass_kg.sqrt(),
         vn_m_s: vn,
-        vtr_m_s: vtr,
+        vtr_m_s: vtr.into(),
         lever_i_m: lever_i,
         lever_j_m: 0.0,
         radius_i_m: i.radius_m,
         radius_j_m: 0.0,
         mass_i_kg: i.body_mass_kg,
         mass_j_kg: f64::INFINITY,
-        omega_i: i.omega,
-        omega_j: DVec3::ZERO,
-        omega_unit_i: i.omega_unit,
-        omega_unit_j: DVec3::ZERO,
-        com_to_contact_i: i.pos - lever_i * en - i.body_com,
-        com_to_contact_j: DVec3::ZERO,
+        omega_i: i.omega.into(),
+        omega_j: Vec3::zero(),
+        omega_unit_i: i.omega_unit.into(),
+        omega_unit_j: Vec3::zero(),
+        com_to_contact_i: (i.pos - lever_i * en - i.body_com).into(),
+        com_to_contact_j: Vec3::zero(),
         is_wall: true,
         ..Default::default()
     }

@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::ContactScratch;
-use crate::dem::mixing::PairParams;
+use super::lanes::Real;
+use super::{Coefficients, ContactScratch};
 
 /// √(5/6), the damping prefactor of EDEM's Hertz–Mindlin model.
 pub(crate) const SQRT_FIVE_SIXTHS: f64 = 0.912_870_929_175_276_9;
@@ -19,14 +19,16 @@ pub(crate) const SQRT_FIVE_SIXTHS: f64 = 0.912_870_929_175_276_9;
 pub struct HertzNormal;
 
 impl HertzNormal {
-    /// Fills `kn_n_m`, `fn_elastic_n`, `fn_total_n` and `sqrt_r_delta` of the scratch.
+    /// Fills `kn_n_m`, `fn_elastic_n`, `fn_total_n`, `sqrt_r_delta` and `damping_root` of the scratch.
     #[inline(always)]
-    pub fn apply(&self, p: &PairParams, s: &mut ContactScratch) {
+    pub fn apply<T: Real>(&self, p: &Coefficients<T>, s: &mut ContactScratch<T>) {
         let sqrt_r_delta = (s.r_eff_m * s.delta_n_m).sqrt();
-        let sn = 2.0 * p.e_eff_pa * sqrt_r_delta;
-        let kn = (4.0 / 3.0) * p.e_eff_pa * sqrt_r_delta;
-        let gamma_n = -2.0 * SQRT_FIVE_SIXTHS * p.beta * (sn * s.m_eff_kg).sqrt();
+        let kn = T::splat(4.0 / 3.0) * p.e_eff_pa * sqrt_r_delta;
+        // γ_n = −2 √(5/6) β √(S_n m*) with the constant part √(2 E*) taken out (Coefficients).
+        let damping_root = sqrt_r_delta.sqrt() * s.sqrt_m_eff;
+        let gamma_n = p.normal_damping * damping_root;
         s.sqrt_r_delta = sqrt_r_delta;
+        s.damping_root = damping_root;
         s.kn_n_m = kn;
         s.fn_elastic_n = kn * s.delta_n_m;
         s.fn_total_n = s.fn_elastic_n - gamma_n * s.vn_m_s;

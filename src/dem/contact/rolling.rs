@@ -1,11 +1,10 @@
 //! Rolling stage: constant directional torque (CDT, EDEM standard / type A) or elastic-plastic spring-dashpot
 //! (EPSD, EDEM type C / LIGGGHTS `epsd`).
 
-use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use super::ContactScratch;
-use crate::dem::mixing::PairParams;
+use super::lanes::{Real, Select, Vec3, choose};
+use super::{Coefficients, ContactScratch};
 
 /// Which angular velocity sets the CDT torque direction (physics.md §1.5).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -108,32 +107,70 @@ impl Default for RollingModel {
 impl RollingModel {
     /// Returns the rolling torques on (i, j), N·m; `spring` is the EPSD torque history.
     #[inline(always)]
-    pub fn apply(
+    pub fn apply<T: Real>(
         &self,
-        p: &PairParams,
-        s: &ContactScratch,
-        spring: &mut DVec3,
-        dt_s: f64,
-    ) -> (DVec3, DVec3) {
+        p: &Coefficients<T>,
+        s: &ContactScratch<T>,
+        spring: &mut Vec3<T>,
+        dt: T,
+    ) -> (Vec3<T>, Vec3<T>) {
         match self {
-            Self::None => (DVec3::ZERO, DVec3::ZERO),
-            Self::Cdt(options) => cdt(options, p, s),
-            Self::Epsd(options) => epsd(options, p, s, spring, dt_s),
+            Self::None => (Vec3::zero(), Vec3::zero()),
+            Self::Cdt(options) => without_friction(p, || cdt(options, p, s)),
+            Self::Epsd(options) => {
+                let (torques, new_spring) =
+                    without_friction(p, || epsd(options, p, s, *spring, dt));
+                *spring = new_spring;
+                torques
+            }
         }
     }
 }
 
+/// Zero (torques, spring) in the lanes whose μr is 0, the model's result elsewhere.
+#[inline(always)]
+fn without_friction<T: Real, R: Select<T> + Zero>(
+    p: &Coefficients<T>,
+    model: impl FnOnce() -> R,
+) -> R {
+    choose::<T, _>(p.rolling_friction.equal(T::splat(0.0)), R::zero, model)
+}
+
+/// Values with a zero (the result of a rolling stage without friction).
+trait Zero {
+    fn zero() -> Self;
+}
+
+impl<T: Real> Zero for Vec3<T> {
+    #[inline(always)]
+    fn zero() -> Self {
+        Vec3::zero()
+    }
+}
+
+impl<A: Zero, B: Zero> Zero for (A, B) {
+    #[inline(always)]
+    fn zero() -> Self {
+        (A::zero(), B::zero())
+    }
+}
+
 /// ω/|ω|, with the normal component removed afterwards when asked; zero for ω = 0.
-#[inline]
-fn direction(omega: DVec3, en: DVec3, remove_torsion: bool) -> DVec3 {
-    without_torsion(super::unit_or_zero(omega), en, remove_torsion)
+#[inline(always)]
+fn direction<T: Real>(omega: Vec3<T>, en: Vec3<T>, remove_torsion: bool) -> Vec3<T> {
+    let norm_sq = omega.length_squared();
+    let zero = T::splat(0.0);
+    let unit = choose::<T, _>(norm_sq.equal(zero), Vec3::zero, || {
+        omega.div(norm_sq.sqrt())
+    });
+    without_torsion(unit, en, remove_torsion)
 }
 
 /// A unit direction with its normal component removed when asked (LIGGGHTS `torsionTorque off`).
 #[inline(always)]
-fn without_torsion(unit: DVec3, en: DVec3, remove_torsion: bool) -> DVec3 {
+fn without_torsion<T: Real>(unit: Vec3<T>, en: Vec3<T>, remove_torsion: bool) -> Vec3<T> {
     if remove_torsion {
-        unit - unit.dot(en) * en
+        unit - en.scale(unit.dot(en))
     } else {
         unit
     }
@@ -144,10 +181,7 @@ fn without_torsion(unit: DVec3, en: DVec3, remove_torsion: bool) -> DVec3 {
 /// F is |F_n,total| or k_n δn, R_b the chosen lever arm (m); source: EDEM standard rolling friction page,
 /// LIGGGHTS `rolling_model_cdt.h` (physics.md §1.5).
 #[inline(always)]
-fn cdt(o: &CdtOptions, p: &PairParams, s: &ContactScratch) -> (DVec3, DVec3) {
-    if p.rolling_friction == 0.0 {
-        return (DVec3::ZERO, DVec3::ZERO);
-    }
+fn cdt<T: Real>(o: &CdtOptions, p: &Coefficients<T>, s: &ContactScratch<T>) -> (Vec3<T>, Vec3<T>) {
     let force = match o.force {
         RollingForce::Total => s.fn_total_n.abs(),
         RollingForce::Elastic => s.fn_elastic_n,
@@ -158,20 +192,22 @@ fn cdt(o: &CdtOptions, p: &PairParams, s: &ContactScratch) -> (DVec3, DVec3) {
         LeverArm::EffectiveRadius => (s.r_eff_m, s.r_eff_m),
     };
     let scale = p.rolling_friction * force;
+    let against = scale.negate();
     match o.omega {
         RollingOmega::Own => {
             // Each body's ω̂ comes precomputed with the contact sides (one per body and step).
-            let roll_i = -scale * arm_i * without_torsion(s.omega_unit_i, s.en, o.remove_torsion);
+            let roll_i =
+                without_torsion(s.omega_unit_i, s.en, o.remove_torsion).scale(against * arm_i);
             let roll_j = if s.is_wall {
-                DVec3::ZERO
+                Vec3::zero()
             } else {
-                -scale * arm_j * without_torsion(s.omega_unit_j, s.en, o.remove_torsion)
+                without_torsion(s.omega_unit_j, s.en, o.remove_torsion).scale(against * arm_j)
             };
             (roll_i, roll_j)
         }
         RollingOmega::Relative => {
             let unit = direction(s.omega_i - s.omega_j, s.en, o.remove_torsion);
-            (-scale * arm_i * unit, scale * arm_j * unit)
+            (unit.scale(against * arm_i), unit.scale(scale * arm_j))
         }
     }
 }
@@ -181,39 +217,42 @@ fn cdt(o: &CdtOptions, p: &PairParams, s: &ContactScratch) -> (DVec3, DVec3) {
 /// - k_r = 2.25 k_n μr² R*² (N·m/rad), M ← M − k_r ω_rel,t dt, kept in the tangent plane;
 /// - full mobilisation |M| ≤ μr R* |F_n| (no damping then), otherwise add M_d = −η_r 2 √(I_r k_r) ω_rel,t
 ///   with I_r = 1.4 (m_i R_i² m_j R_j²)/(m_i R_i² + m_j R_j²) (wall: 1.4 m R*²).
-#[inline]
-fn epsd(
+///
+/// Returns the torques on (i, j) and the new spring torque.
+#[inline(always)]
+fn epsd<T: Real>(
     o: &EpsdOptions,
-    p: &PairParams,
-    s: &ContactScratch,
-    spring: &mut DVec3,
-    dt_s: f64,
-) -> (DVec3, DVec3) {
-    if p.rolling_friction == 0.0 {
-        *spring = DVec3::ZERO;
-        return (DVec3::ZERO, DVec3::ZERO);
-    }
+    p: &Coefficients<T>,
+    s: &ContactScratch<T>,
+    spring: Vec3<T>,
+    dt: T,
+) -> ((Vec3<T>, Vec3<T>), Vec3<T>) {
     let omega_rel = s.omega_i - s.omega_j;
-    let omega_roll = omega_rel - omega_rel.dot(s.en) * s.en;
+    let omega_roll = omega_rel - s.en.scale(omega_rel.dot(s.en));
     let r = s.r_eff_m;
-    let kr = 2.25 * s.kn_n_m * p.rolling_friction * p.rolling_friction * r * r;
-    let mut torque = *spring - kr * omega_roll * dt_s;
-    torque -= torque.dot(s.en) * s.en;
-    let limit = p.rolling_friction * r * s.fn_total_n.abs();
+    let mu = p.rolling_friction;
+    let kr = T::splat(2.25) * s.kn_n_m * mu * mu * r * r;
+    let mut torque = spring - omega_roll.scale(kr).scale(dt);
+    torque = torque - s.en.scale(torque.dot(s.en));
+    let limit = mu * r * s.fn_total_n.abs();
     let norm = torque.length();
-    let total = if norm > limit {
-        torque *= limit / norm;
-        torque
-    } else {
-        let inertia = if s.is_wall {
-            1.4 * s.mass_i_kg * r * r
-        } else {
-            let a = s.mass_i_kg * s.radius_i_m * s.radius_i_m;
-            let b = s.mass_j_kg * s.radius_j_m * s.radius_j_m;
-            1.4 * a * b / (a + b)
-        };
-        torque - o.viscous_damping_ratio * 2.0 * (inertia * kr).sqrt() * omega_roll
-    };
-    *spring = torque;
-    (total, -total)
+    let (total, kept) = choose::<T, _>(
+        norm.greater(limit),
+        || {
+            let capped = torque.scale(limit / norm);
+            (capped, capped)
+        },
+        || {
+            let inertia = if s.is_wall {
+                T::splat(1.4) * s.mass_i_kg * r * r
+            } else {
+                let a = s.mass_i_kg * s.radius_i_m * s.radius_i_m;
+                let b = s.mass_j_kg * s.radius_j_m * s.radius_j_m;
+                T::splat(1.4) * a * b / (a + b)
+            };
+            let damping = T::splat(o.viscous_damping_ratio * 2.0) * (inertia * kr).sqrt();
+            (torque - omega_roll.scale(damping), torque)
+        },
+    );
+    ((total, total.negate()), kept)
 }

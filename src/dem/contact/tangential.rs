@@ -1,11 +1,9 @@
 //! Tangential stage: Mindlin no-slip spring with history, viscous damping, Coulomb cap.
 
-use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use super::ContactScratch;
-use super::normal::SQRT_FIVE_SIXTHS;
-use crate::dem::mixing::PairParams;
+use super::lanes::{Real, Select, Vec3, choose};
+use super::{Coefficients, ContactScratch};
 
 /// Which normal force the Coulomb cap μs·F refers to (physics.md §0, §1.4).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -35,25 +33,42 @@ pub struct MindlinTangential {
 impl MindlinTangential {
     /// Updates the spring `shear` and returns the tangential force on i, N.
     #[inline(always)]
-    pub fn apply(&self, p: &PairParams, s: &ContactScratch, shear: &mut DVec3, dt_s: f64) -> DVec3 {
-        let mut spring = *shear + s.vtr_m_s * dt_s;
-        spring -= spring.dot(s.en) * s.en;
-        let st = 8.0 * p.g_eff_pa * s.sqrt_r_delta;
-        let ft_elastic = -st * spring;
+    pub fn apply<T: Real>(
+        &self,
+        p: &Coefficients<T>,
+        s: &ContactScratch<T>,
+        shear: &mut Vec3<T>,
+        dt: T,
+    ) -> Vec3<T> {
+        let mut spring = *shear + s.vtr_m_s.scale(dt);
+        spring = spring - s.en.scale(spring.dot(s.en));
+        let st = T::splat(8.0) * p.g_eff_pa * s.sqrt_r_delta;
+        let ft_elastic = spring.scale(st.negate());
         let reference = match self.coulomb_reference {
             CoulombReference::ElasticNormalForce => s.fn_elastic_n,
             CoulombReference::TotalNormalForce => s.fn_total_n.abs(),
         };
         let cap = p.static_friction * reference;
         let ft_sq = ft_elastic.length_squared();
-        if ft_sq > cap * cap {
-            let ft = ft_elastic * (cap / ft_sq.sqrt());
-            *shear = if st > 0.0 { -ft / st } else { DVec3::ZERO };
-            ft
-        } else {
-            *shear = spring;
-            let gamma_t = -2.0 * SQRT_FIVE_SIXTHS * p.beta * (st * s.m_eff_kg).sqrt();
-            ft_elastic - gamma_t * s.vtr_m_s
-        }
+        let zero = T::splat(0.0);
+        let (ft, new_shear) = choose::<T, _>(
+            ft_sq.greater(cap * cap),
+            || {
+                let ft = ft_elastic.scale(cap / ft_sq.sqrt());
+                // s = −F_t/S_t; a zero stiffness (δn → 0) leaves no spring.
+                let back = ft.scale((T::splat(1.0) / st).negate());
+                (
+                    ft,
+                    Select::<T>::select(st.greater(zero), back, Vec3::zero()),
+                )
+            },
+            || {
+                // γ_t = −2 √(5/6) β √(S_t m*), constant part √(8 G*) taken out (Coefficients).
+                let gamma_t = p.tangential_damping * s.damping_root;
+                (ft_elastic - s.vtr_m_s.scale(gamma_t), spring)
+            },
+        );
+        *shear = new_shear;
+        ft
     }
 }

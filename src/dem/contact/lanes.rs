@@ -1,0 +1,378 @@
+//! The number type of the contact stages: one contact (`f64`) or a batch of [`LANES`] contacts in SIMD
+//! registers ([`Batch`]), so each formula is written once and serves the wall contacts one at a time and
+//! the sphere pairs four at a time.
+//!
+//! Every operation is the IEEE operation of the scalar code, lane by lane, in the same order (no fused
+//! multiply-add, no reassociation), so a batched contact gives the bits of the same contact evaluated
+//! alone. `tests` below and `tests/determinism.rs` hold the code to that.
+
+use std::ops::{Add, Div, Mul, Sub};
+
+use glam::DVec3;
+use wide::{CmpEq, CmpGt, f64x4};
+
+/// Contacts per batch of the pair kernel.
+pub const LANES: usize = 4;
+
+/// Four contacts' values of one quantity.
+pub type Batch = f64x4;
+
+/// What the contact stages need of a number: arithmetic, √, |x|, comparison and lane-wise choice.
+pub trait Real:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+{
+    /// One truth value per lane.
+    type Mask: Copy;
+    /// The same value in every lane.
+    fn splat(x: f64) -> Self;
+    /// Square root.
+    fn sqrt(self) -> Self;
+    /// Absolute value.
+    fn abs(self) -> Self;
+    /// Exact negation (the sign bit flipped, as `-x` on an `f64`).
+    fn negate(self) -> Self;
+    /// Lane-wise `self > other`.
+    fn greater(self, other: Self) -> Self::Mask;
+    /// Lane-wise `self == other`.
+    fn equal(self, other: Self) -> Self::Mask;
+    /// Lane-wise `if mask { yes } else { no }`.
+    fn select(mask: Self::Mask, yes: Self, no: Self) -> Self;
+    /// True when every lane of the mask is set.
+    fn all(mask: Self::Mask) -> bool;
+    /// True when no lane of the mask is set.
+    fn none(mask: Self::Mask) -> bool;
+}
+
+impl Real for f64 {
+    type Mask = bool;
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn negate(self) -> Self {
+        -self
+    }
+    #[inline(always)]
+    fn greater(self, other: Self) -> bool {
+        self > other
+    }
+    #[inline(always)]
+    fn equal(self, other: Self) -> bool {
+        self == other
+    }
+    #[inline(always)]
+    fn select(mask: bool, yes: Self, no: Self) -> Self {
+        if mask { yes } else { no }
+    }
+    #[inline(always)]
+    fn all(mask: bool) -> bool {
+        mask
+    }
+    #[inline(always)]
+    fn none(mask: bool) -> bool {
+        !mask
+    }
+}
+
+impl Real for Batch {
+    type Mask = Batch;
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        f64x4::splat(x)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64x4::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64x4::abs(self)
+    }
+    #[inline(always)]
+    fn negate(self) -> Self {
+        // wide's `-x` is 0 − x, which turns −0 into +0; flipping the sign bit is what `-` does on f64.
+        self ^ f64x4::splat(-0.0)
+    }
+    #[inline(always)]
+    fn greater(self, other: Self) -> Self {
+        self.cmp_gt(other)
+    }
+    #[inline(always)]
+    fn equal(self, other: Self) -> Self {
+        self.cmp_eq(other)
+    }
+    #[inline(always)]
+    fn select(mask: Self, yes: Self, no: Self) -> Self {
+        mask.blend(yes, no)
+    }
+    #[inline(always)]
+    fn all(mask: Self) -> bool {
+        mask.all()
+    }
+    #[inline(always)]
+    fn none(mask: Self) -> bool {
+        mask.none()
+    }
+}
+
+/// Evaluates only the branch that some lane needs: both and a lane-wise choice when the lanes disagree.
+/// With `f64` this is a plain `if`.
+#[inline(always)]
+pub fn choose<T: Real, R: Select<T>>(
+    mask: T::Mask,
+    yes: impl FnOnce() -> R,
+    no: impl FnOnce() -> R,
+) -> R {
+    if T::all(mask) {
+        yes()
+    } else if T::none(mask) {
+        no()
+    } else {
+        R::select(mask, yes(), no())
+    }
+}
+
+/// Values that can be chosen lane by lane.
+pub trait Select<T: Real> {
+    /// Lane-wise `if mask { yes } else { no }`.
+    fn select(mask: T::Mask, yes: Self, no: Self) -> Self;
+}
+
+impl<T: Real> Select<T> for Vec3<T> {
+    #[inline(always)]
+    fn select(mask: T::Mask, yes: Self, no: Self) -> Self {
+        Vec3 {
+            x: T::select(mask, yes.x, no.x),
+            y: T::select(mask, yes.y, no.y),
+            z: T::select(mask, yes.z, no.z),
+        }
+    }
+}
+
+impl<T: Real, A: Select<T>, B: Select<T>> Select<T> for (A, B) {
+    #[inline(always)]
+    fn select(mask: T::Mask, yes: Self, no: Self) -> Self {
+        (A::select(mask, yes.0, no.0), B::select(mask, yes.1, no.1))
+    }
+}
+
+/// A 3-vector of lanes. The operations spell out glam's `DVec3` arithmetic term by term in glam's order,
+/// so `Vec3<f64>` reproduces `DVec3` to the bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Vec3<T> {
+    /// x component.
+    pub x: T,
+    /// y component.
+    pub y: T,
+    /// z component.
+    pub z: T,
+}
+
+impl<T: Real> Vec3<T> {
+    /// The zero vector.
+    #[inline(always)]
+    pub fn zero() -> Self {
+        let z = T::splat(0.0);
+        Self { x: z, y: z, z }
+    }
+    /// Each component times `s` (glam's `v * s` and `s * v`).
+    #[inline(always)]
+    pub fn scale(self, s: T) -> Self {
+        Self {
+            x: self.x * s,
+            y: self.y * s,
+            z: self.z * s,
+        }
+    }
+    /// Each component divided by `s`.
+    #[inline(always)]
+    pub fn div(self, s: T) -> Self {
+        Self {
+            x: self.x / s,
+            y: self.y / s,
+            z: self.z / s,
+        }
+    }
+    /// −v.
+    #[inline(always)]
+    pub fn negate(self) -> Self {
+        Self {
+            x: self.x.negate(),
+            y: self.y.negate(),
+            z: self.z.negate(),
+        }
+    }
+    /// a·b = (x x' + y y') + z z'.
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> T {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    /// a × b.
+    #[inline(always)]
+    pub fn cross(self, o: Self) -> Self {
+        Self {
+            x: self.y * o.z - o.y * self.z,
+            y: self.z * o.x - o.z * self.x,
+            z: self.x * o.y - o.x * self.y,
+        }
+    }
+    /// |v|².
+    #[inline(always)]
+    pub fn length_squared(self) -> T {
+        self.dot(self)
+    }
+    /// |v|.
+    #[inline(always)]
+    pub fn length(self) -> T {
+        self.dot(self).sqrt()
+    }
+}
+
+impl<T: Real> Add for Vec3<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        Self {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+}
+
+impl<T: Real> Sub for Vec3<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        Self {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+}
+
+impl From<DVec3> for Vec3<f64> {
+    #[inline(always)]
+    fn from(v: DVec3) -> Self {
+        Self {
+            x: v.x,
+            y: v.y,
+            z: v.z,
+        }
+    }
+}
+
+impl From<Vec3<f64>> for DVec3 {
+    #[inline(always)]
+    fn from(v: Vec3<f64>) -> Self {
+        DVec3::new(v.x, v.y, v.z)
+    }
+}
+
+impl Vec3<Batch> {
+    /// Lane `l` of each component.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> DVec3 {
+        DVec3::new(
+            self.x.as_array_ref()[l],
+            self.y.as_array_ref()[l],
+            self.z.as_array_ref()[l],
+        )
+    }
+    /// One vector per lane, packed.
+    #[inline(always)]
+    pub fn gather(v: [DVec3; LANES]) -> Self {
+        Self {
+            x: f64x4::new([v[0].x, v[1].x, v[2].x, v[3].x]),
+            y: f64x4::new([v[0].y, v[1].y, v[2].y, v[3].y]),
+            z: f64x4::new([v[0].z, v[1].z, v[2].z, v[3].z]),
+        }
+    }
+}
+
+/// One value per lane, packed.
+#[inline(always)]
+pub fn gather(v: [f64; LANES]) -> Batch {
+    f64x4::new(v)
+}
+
+/// Lane `l` of a batch.
+#[inline(always)]
+pub fn lane(v: Batch, l: usize) -> f64 {
+    v.as_array_ref()[l]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A few awkward values: signed zeros, tiny and large magnitudes.
+    fn samples() -> [DVec3; LANES] {
+        [
+            DVec3::new(1.0e-3, -2.5, 3.0e8),
+            DVec3::new(-0.0, 0.0, 7.0),
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::new(-1.0e-300, 5.0, -6.0e-7),
+        ]
+    }
+
+    #[test]
+    fn batched_vector_arithmetic_is_glam_lane_by_lane() {
+        let a = samples();
+        let mut b = samples();
+        b.rotate_left(1);
+        let (va, vb) = (Vec3::gather(a), Vec3::gather(b));
+        let s = gather([2.0, -0.5, 3.0e-5, 1.0]);
+        for l in 0..LANES {
+            let (x, y, k) = (a[l], b[l], lane(s, l));
+            // Bits, not tolerances: the batched kernel promises the scalar kernel's rounding.
+            let same = |batched: DVec3, scalar: DVec3| {
+                assert_eq!(
+                    batched.to_array().map(f64::to_bits),
+                    scalar.to_array().map(f64::to_bits)
+                )
+            };
+            same((va + vb).lane(l), x + y);
+            same((va - vb).lane(l), x - y);
+            same(va.cross(vb).lane(l), x.cross(y));
+            same(va.scale(s).lane(l), x * k);
+            same(va.div(s).lane(l), x / k);
+            same(va.negate().lane(l), -x);
+            assert_eq!(lane(va.dot(vb), l).to_bits(), x.dot(y).to_bits());
+            assert_eq!(lane(va.length(), l).to_bits(), x.length().to_bits());
+        }
+    }
+
+    #[test]
+    fn choose_evaluates_only_the_needed_branch() {
+        let mut calls = (0, 0);
+        let m = Batch::greater(gather([1.0; LANES]), Batch::splat(0.0));
+        let v: Vec3<Batch> = choose::<Batch, _>(
+            m,
+            || {
+                calls.0 += 1;
+                Vec3::zero()
+            },
+            || {
+                calls.1 += 1;
+                Vec3::zero()
+            },
+        );
+        assert_eq!(v, Vec3::zero());
+        assert_eq!(calls, (1, 0));
+        let mixed = Batch::greater(gather([1.0, -1.0, 1.0, -1.0]), Batch::splat(0.0));
+        let v = choose::<Batch, _>(mixed, || Vec3::gather([DVec3::ONE; LANES]), || Vec3::zero());
+        assert_eq!(v.lane(0), DVec3::ONE);
+        assert_eq!(v.lane(1), DVec3::ZERO);
+    }
+}

@@ -1,0 +1,111 @@
+//! The sphere–sphere pair kernel: the contacts of one block of the neighbour list, four at a time.
+//!
+//! Per window of pairs: a touch test one pair at a time (branch-free), then the touching pairs in batches
+//! of [`LANES`] through the contact stages in SIMD lanes (`contact/lanes.rs`), then their loads added one
+//! by one in pair order. Each lane does the scalar IEEE operations of a single contact, so a contact's
+//! forces do not depend on which batch it falls in, and the sums are those of a one-pair-at-a-time loop:
+//! the result is the same for any thread count and batching (`tests/contact_batch.rs`,
+//! `tests/determinism.rs`).
+
+use crate::dem::contact::lanes::{LANES, lane};
+use crate::dem::contact::{
+    Coefficients, ContactHistory, ContactModel, HistoryLanes, Side, sphere_sphere, spheres_touch,
+};
+use crate::dem::world::{Kin, SphereLoad};
+
+/// One block of a pair phase: its pairs, their history, and the loads of the slots they can touch.
+pub(crate) struct PairBlock<'a> {
+    /// Index of the block's first pair in the whole list.
+    pub(crate) first_pair: usize,
+    /// The block's pairs (slots).
+    pub(crate) pairs: &'a [[u32; 2]],
+    /// Their contact history.
+    pub(crate) history: &'a mut [ContactHistory],
+    /// The first slot of `load`.
+    pub(crate) load_base: usize,
+    /// The loads of the slots the block's pairs can touch.
+    pub(crate) load: &'a mut [SphereLoad],
+}
+
+/// Pairs the batched kernel tests for contact before it evaluates the touching ones [`LANES`] at a
+/// time (a window on the stack, so nothing is allocated per step).
+const TOUCH_WINDOW: usize = 64;
+
+/// The contacts of one block, each added to both slots' loads in pair order.
+///
+/// Per window of pairs: the touch test one pair at a time, then the touching pairs in batches of
+/// [`LANES`] through the contact model (SIMD), then their loads added one by one in pair order, so the
+/// sums are those of a one-pair-at-a-time loop, bit for bit. A short last batch repeats its first pair in
+/// the empty lanes and drops their results.
+pub(crate) fn pair_block(
+    block: PairBlock<'_>,
+    kin: &[Kin],
+    balls: &[[f64; 4]],
+    dense: &[Coefficients],
+    n_mat: usize,
+    model: &ContactModel,
+    dt: f64,
+) -> (usize, (f64, usize)) {
+    let PairBlock {
+        first_pair,
+        pairs,
+        history,
+        load_base,
+        load,
+    } = block;
+    let mut contacts = 0usize;
+    let mut worst = (0.0, usize::MAX);
+    let mut touching = [0usize; TOUCH_WINDOW];
+    let mut apart = [0usize; TOUCH_WINDOW];
+    let with_com = model.needs_body_centres();
+    for window in (0..pairs.len()).step_by(TOUCH_WINDOW) {
+        let (mut n, mut m) = (0, 0);
+        for k in window..pairs.len().min(window + TOUCH_WINDOW) {
+            let [a, b] = pairs[k];
+            let touch = spheres_touch(balls[a as usize], balls[b as usize]);
+            // Branch-free: a third of the pairs are apart, in no pattern a predictor could learn.
+            touching[n] = k;
+            apart[m] = k;
+            n += touch as usize;
+            m += !touch as usize;
+        }
+        for &k in &apart[..m] {
+            history[k] = ContactHistory::default();
+        }
+        for batch in touching[..n].chunks(LANES) {
+            let ks: [usize; LANES] =
+                std::array::from_fn(|l| batch.get(l).copied().unwrap_or(batch[0]));
+            let ends = ks.map(|k| pairs[k].map(|s| &kin[s as usize]));
+            let side_a = Side::gather(ends.map(|[a, _]| &a.side), with_com);
+            let side_b = Side::gather(ends.map(|[_, b]| &b.side), with_com);
+            let kind = ends.map(|[a, b]| a.material as usize * n_mat + b.material as usize);
+            // Usually one material pair throughout: its coefficients once, not four lanes packed.
+            let params = if kind.iter().all(|&q| q == kind[0]) {
+                Coefficients::splat(&dense[kind[0]])
+            } else {
+                Coefficients::gather(kind.map(|q| &dense[q]))
+            };
+            let mut lanes = HistoryLanes::gather(ks.map(|k| history[k]));
+            let mut scratch = sphere_sphere(&side_a, &side_b);
+            let frac = scratch.delta_n_m / side_a.radius_m.min(side_b.radius_m);
+            let f = model.evaluate(&params, &mut scratch, &mut lanes, dt);
+            for (l, &k) in ks.iter().enumerate().take(batch.len()) {
+                history[k] = lanes.lane(l);
+                if lane(frac, l) > worst.0 {
+                    worst = (lane(frac, l), first_pair + k);
+                }
+                let [a, b] = pairs[k].map(|s| s as usize - load_base);
+                let la = &mut load[a];
+                la.force += f.force_i.lane(l);
+                la.torque += f.torque_i.lane(l);
+                la.roll += f.roll_i.lane(l);
+                let lb = &mut load[b];
+                lb.force -= f.force_i.lane(l);
+                lb.torque += f.torque_j.lane(l);
+                lb.roll += f.roll_j.lane(l);
+            }
+            contacts += batch.len();
+        }
+    }
+    (contacts, worst)
+}

@@ -1,0 +1,139 @@
+//! The pair kernel evaluates four contacts at once (`Batch` lanes); walls and the physics checks evaluate
+//! one at a time (`f64`). Both run the same stage code, so a contact must come out the same to the bit
+//! whichever way it is evaluated and whatever the other lanes hold. This test would fail on a lane
+//! operation that rounds differently (a fused multiply-add, a reciprocal estimate, a reordered sum) or on a
+//! lane-wise choice that leaks one lane's branch into another.
+
+use glam::DVec3;
+use repose::dem::contact::lanes::{Batch, LANES};
+use repose::dem::contact::{
+    CdtOptions, Coefficients, ContactHistory, ContactModel, ContactSide, EpsdOptions, HistoryLanes,
+    LeverArm, RollingModel, Side, sphere_sphere,
+};
+use repose::dem::{Interaction, Material, PairParams};
+use repose::rng::SeededRng;
+
+fn side(rng: &mut SeededRng, pos: DVec3, radius: f64) -> ContactSide {
+    let body_mass_kg = rng.range(1e-3, 2e-2);
+    let mut v = |s: f64| DVec3::new(rng.range(-s, s), rng.range(-s, s), rng.range(-s, s));
+    let omega = v(3.0);
+    ContactSide {
+        pos,
+        vel: v(0.2),
+        omega,
+        omega_unit: omega.normalize_or_zero(),
+        radius_m: radius,
+        body_mass_kg,
+        body_com: pos + v(0.01),
+    }
+}
+
+/// Four overlapping pairs with unequal radii, masses and spins, and histories large enough that some
+/// lanes slide (Coulomb cap) while others stick.
+fn contacts(seed: u64) -> Vec<(ContactSide, ContactSide, ContactHistory)> {
+    let mut rng = SeededRng::new(seed);
+    (0..LANES)
+        .map(|l| {
+            let (ra, rb) = (rng.range(0.004, 0.008), rng.range(0.004, 0.008));
+            let a = DVec3::new(rng.uniform(), rng.uniform(), rng.uniform());
+            let dir = DVec3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            )
+            .normalize();
+            let b = a + dir * (ra + rb - rng.range(1e-6, 5e-5));
+            let shear = if l % 2 == 0 { 1e-4 } else { 1e-8 };
+            let history = ContactHistory {
+                shear_m: DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), 0.3) * shear,
+                roll_torque_nm: DVec3::new(1.0, -2.0, 0.5) * rng.range(0.0, 1e-4),
+            };
+            (side(&mut rng, a, ra), side(&mut rng, b, rb), history)
+        })
+        .collect()
+}
+
+fn params() -> Coefficients {
+    let coal = Material::from_youngs(4.0e8, 0.3, 1500.0);
+    let steel = Material::from_youngs(2.0e9, 0.29, 7800.0);
+    Coefficients::from(&PairParams::mix(
+        &coal,
+        &steel,
+        &Interaction {
+            restitution: 0.6,
+            static_friction: 0.4,
+            rolling_friction: 0.05,
+        },
+    ))
+}
+
+fn bits(v: DVec3) -> [u64; 3] {
+    v.to_array().map(f64::to_bits)
+}
+
+#[test]
+fn batched_contacts_equal_single_contacts_bit_for_bit() {
+    let models = [
+        ContactModel::default(),
+        ContactModel::liggghts(),
+        ContactModel {
+            rolling: RollingModel::Epsd(EpsdOptions::default()),
+            ..ContactModel::default()
+        },
+        ContactModel {
+            rolling: RollingModel::Cdt(CdtOptions {
+                lever_arm: LeverArm::ContactToCom,
+                ..CdtOptions::default()
+            }),
+            ..ContactModel::default()
+        },
+    ];
+    let p = params();
+    let mut slid = [0usize; 2];
+    for seed in 1..=25 {
+        let set = contacts(seed);
+        for model in &models {
+            let with_com = model.needs_body_centres();
+            let a = Side::gather(std::array::from_fn(|l| &set[l].0), with_com);
+            let b = Side::gather(std::array::from_fn(|l| &set[l].1), with_com);
+            let mut lanes = HistoryLanes::<Batch>::gather(std::array::from_fn(|l| set[l].2));
+            let mut batch = sphere_sphere(&a, &b);
+            let forces = model.evaluate(&Coefficients::splat(&p), &mut batch, &mut lanes, 1e-5);
+            for (l, (sa, sb, h)) in set.iter().enumerate() {
+                let mut one = sphere_sphere(&Side::from(sa), &Side::from(sb));
+                let mut history = HistoryLanes::from(*h);
+                let f = model.evaluate(&p, &mut one, &mut history, 1e-5);
+                let what = format!("seed {seed}, lane {l}, model {model:?}");
+                assert_eq!(
+                    bits(forces.force_i.lane(l)),
+                    bits(f.force_i.into()),
+                    "force, {what}"
+                );
+                assert_eq!(
+                    bits(forces.torque_i.lane(l)),
+                    bits(f.torque_i.into()),
+                    "{what}"
+                );
+                assert_eq!(
+                    bits(forces.torque_j.lane(l)),
+                    bits(f.torque_j.into()),
+                    "{what}"
+                );
+                assert_eq!(bits(forces.roll_i.lane(l)), bits(f.roll_i.into()), "{what}");
+                assert_eq!(bits(forces.roll_j.lane(l)), bits(f.roll_j.into()), "{what}");
+                let (kept, single) = (lanes.lane(l), ContactHistory::from(history));
+                assert_eq!(bits(kept.shear_m), bits(single.shear_m), "history, {what}");
+                assert_eq!(
+                    bits(kept.roll_torque_nm),
+                    bits(single.roll_torque_nm),
+                    "{what}"
+                );
+                // Count the branches taken, so the test is known to cover both.
+                let sliding = DVec3::from(f.force_i).length() > 0.0
+                    && single.shear_m.length() < h.shear_m.length() * 0.999;
+                slid[sliding as usize] += 1;
+            }
+        }
+    }
+    assert!(slid[0] > 20 && slid[1] > 20, "stick/slip coverage {slid:?}");
+}
