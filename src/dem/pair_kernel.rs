@@ -60,8 +60,8 @@ pub(crate) fn pair_block(
     let with_com = model.needs_body_centres();
     for window in (0..pairs.len()).step_by(TOUCH_WINDOW) {
         let (mut n, mut m) = (0, 0);
-        for k in window..pairs.len().min(window + TOUCH_WINDOW) {
-            let [a, b] = pairs[k];
+        let end = pairs.len().min(window + TOUCH_WINDOW);
+        for (k, &[a, b]) in pairs.iter().enumerate().take(end).skip(window) {
             let touch = spheres_touch(balls[a as usize], balls[b as usize]);
             // Branch-free: a third of the pairs are apart, in no pattern a predictor could learn.
             touching[n] = k;

@@ -195,7 +195,7 @@ impl<T: Real> Vec3<T> {
     }
     /// Each component divided by `s`.
     #[inline(always)]
-    pub fn div(self, s: T) -> Self {
+    pub fn divided_by(self, s: T) -> Self {
         Self {
             x: self.x / s,
             y: self.y / s,
@@ -346,7 +346,7 @@ mod tests {
             same((va - vb).lane(l), x - y);
             same(va.cross(vb).lane(l), x.cross(y));
             same(va.scale(s).lane(l), x * k);
-            same(va.div(s).lane(l), x / k);
+            same(va.divided_by(s).lane(l), x / k);
             same(va.negate().lane(l), -x);
             assert_eq!(lane(va.dot(vb), l).to_bits(), x.dot(y).to_bits());
             assert_eq!(lane(va.length(), l).to_bits(), x.length().to_bits());
@@ -371,7 +371,7 @@ mod tests {
         assert_eq!(v, Vec3::zero());
         assert_eq!(calls, (1, 0));
         let mixed = Batch::greater(gather([1.0, -1.0, 1.0, -1.0]), Batch::splat(0.0));
-        let v = choose::<Batch, _>(mixed, || Vec3::gather([DVec3::ONE; LANES]), || Vec3::zero());
+        let v = choose::<Batch, _>(mixed, || Vec3::gather([DVec3::ONE; LANES]), Vec3::zero);
         assert_eq!(v.lane(0), DVec3::ONE);
         assert_eq!(v.lane(1), DVec3::ZERO);
     }

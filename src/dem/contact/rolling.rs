@@ -161,7 +161,7 @@ fn direction<T: Real>(omega: Vec3<T>, en: Vec3<T>, remove_torsion: bool) -> Vec3
     let norm_sq = omega.length_squared();
     let zero = T::splat(0.0);
     let unit = choose::<T, _>(norm_sq.equal(zero), Vec3::zero, || {
-        omega.div(norm_sq.sqrt())
+        omega.divided_by(norm_sq.sqrt())
     });
     without_torsion(unit, en, remove_torsion)
 }
