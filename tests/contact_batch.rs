@@ -128,9 +128,13 @@ fn batched_contacts_equal_single_contacts_bit_for_bit() {
                     bits(single.roll_torque_nm),
                     "{what}"
                 );
-                // Count the branches taken, so the test is known to cover both.
-                let sliding = DVec3::from(f.force_i).length() > 0.0
-                    && single.shear_m.length() < h.shear_m.length() * 0.999;
+                // Count the branches taken, so the test is known to cover both: a sliding contact's
+                // tangential force sits on the Coulomb cap μs·F_n,el (default reference; the LIGGGHTS
+                // variant caps at μs·|F_n|, so this count is conservative for it).
+                let en = DVec3::from(one.en);
+                let tangential = DVec3::from(f.force_i) - en * one.fn_total_n;
+                let cap = 0.4 * one.fn_elastic_n;
+                let sliding = tangential.length() >= cap * (1.0 - 1e-9);
                 slid[sliding as usize] += 1;
             }
         }

@@ -97,7 +97,7 @@ pub struct ContactScratch<T = f64> {
     pub is_wall: bool,
     /// √(R* δn), m, shared by the stiffnesses.
     pub sqrt_r_delta: T,
-    /// (√(R* δn) m*)^½, shared by the two damping coefficients (see [`Coefficients`]).
+    /// (√(R* δn) m*)^½, (m·kg)^½, shared by the two damping coefficients (see [`Coefficients`]).
     pub damping_root: T,
     /// Elastic normal stiffness kn = (4/3) E* √(R* δn), N/m.
     pub kn_n_m: T,
@@ -116,7 +116,7 @@ pub struct Coefficients<T = f64> {
     /// Effective shear modulus G*, Pa.
     pub g_eff_pa: T,
     /// −2 √(5/6) β √(2 E*), so that γ_n = this · (√(R* δn) m*)^½ equals −2 √(5/6) β √(S_n m*) with
-    /// S_n = 2 E* √(R* δn), kg^½ Pa^½ (≥ 0 because β ≤ 0).
+    /// S_n = 2 E* √(R* δn), Pa^½ (≥ 0 because β ≤ 0).
     pub normal_damping: T,
     /// −2 √(5/6) β √(8 G*): the same for γ_t with S_t = 8 G* √(R* δn).
     pub tangential_damping: T,
@@ -236,12 +236,16 @@ impl HistoryLanes<Batch> {
 /// ω/|ω|, zero for ω = 0 (the CDT torque direction of the EDEM variant).
 #[inline]
 pub fn unit_or_zero(omega: DVec3) -> DVec3 {
+    unit_or_zero_lanes(Vec3::from(omega)).into()
+}
+
+/// [`unit_or_zero`] lane by lane.
+#[inline(always)]
+pub fn unit_or_zero_lanes<T: Real>(omega: Vec3<T>) -> Vec3<T> {
     let norm_sq = omega.length_squared();
-    if norm_sq == 0.0 {
-        DVec3::ZERO
-    } else {
-        omega / norm_sq.sqrt()
-    }
+    lanes::choose::<T, _>(norm_sq.equal(T::splat(0.0)), Vec3::zero, || {
+        omega.divided_by(norm_sq.sqrt())
+    })
 }
 
 /// Forces and torques of one contact (or of each lane's contact).

@@ -158,12 +158,7 @@ impl<A: Zero, B: Zero> Zero for (A, B) {
 /// ω/|ω|, with the normal component removed afterwards when asked; zero for ω = 0.
 #[inline(always)]
 fn direction<T: Real>(omega: Vec3<T>, en: Vec3<T>, remove_torsion: bool) -> Vec3<T> {
-    let norm_sq = omega.length_squared();
-    let zero = T::splat(0.0);
-    let unit = choose::<T, _>(norm_sq.equal(zero), Vec3::zero, || {
-        omega.divided_by(norm_sq.sqrt())
-    });
-    without_torsion(unit, en, remove_torsion)
+    without_torsion(super::unit_or_zero_lanes(omega), en, remove_torsion)
 }
 
 /// A unit direction with its normal component removed when asked (LIGGGHTS `torsionTorque off`).
