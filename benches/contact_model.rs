@@ -15,7 +15,8 @@ use std::time::Instant;
 use glam::DVec3;
 use repose::dem::contact::lanes::{Batch, LANES, Vec3};
 use repose::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryLanes, Side, sphere_sphere,
+    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryLanes, Side, SideRows,
+    sphere_sphere,
 };
 use repose::dem::{Interaction, PairParams};
 use repose::experiment::bench::paper_coal;
@@ -83,7 +84,9 @@ fn main() {
         .chunks(LANES)
         .map(|c| {
             let side = |pick: fn(&(ContactSide, ContactSide)) -> &ContactSide| {
-                Side::gather(std::array::from_fn(|l| pick(&c[l])), false)
+                let rows: [SideRows; LANES] =
+                    std::array::from_fn(|l| SideRows::new(pick(&c[l]), 0));
+                Side::from_rows(std::array::from_fn(|l| &rows[l]), false)
             };
             (side(|p| &p.0), side(|p| &p.1))
         })

@@ -8,7 +8,7 @@ use glam::DVec3;
 use repose::dem::contact::lanes::{Batch, LANES};
 use repose::dem::contact::{
     CdtOptions, Coefficients, ContactHistory, ContactModel, ContactSide, EpsdOptions, HistoryLanes,
-    LeverArm, RollingModel, Side, sphere_sphere,
+    LeverArm, RollingModel, Side, SideRows, sphere_sphere,
 };
 use repose::dem::{Interaction, Material, PairParams};
 use repose::rng::SeededRng;
@@ -94,8 +94,11 @@ fn batched_contacts_equal_single_contacts_bit_for_bit() {
         let set = contacts(seed);
         for model in &models {
             let with_com = model.needs_body_centres();
-            let a = Side::gather(std::array::from_fn(|l| &set[l].0), with_com);
-            let b = Side::gather(std::array::from_fn(|l| &set[l].1), with_com);
+            // Through the slot records and transposes the pair kernel uses.
+            let rows_a: Vec<SideRows> = set.iter().map(|c| SideRows::new(&c.0, 0)).collect();
+            let rows_b: Vec<SideRows> = set.iter().map(|c| SideRows::new(&c.1, 0)).collect();
+            let a = Side::from_rows(std::array::from_fn(|l| &rows_a[l]), with_com);
+            let b = Side::from_rows(std::array::from_fn(|l| &rows_b[l]), with_com);
             let mut lanes = HistoryLanes::<Batch>::gather(std::array::from_fn(|l| set[l].2));
             let mut batch = sphere_sphere(&a, &b);
             let forces = model.evaluate(&Coefficients::splat(&p), &mut batch, &mut lanes, 1e-5);

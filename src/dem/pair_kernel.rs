@@ -7,11 +7,12 @@
 //! the result is the same for any thread count and batching (`tests/contact_batch.rs`,
 //! `tests/determinism.rs`).
 
-use crate::dem::contact::lanes::{LANES, lane};
+use crate::dem::contact::lanes::{LANES, lane, rows};
 use crate::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, HistoryLanes, Side, sphere_sphere, spheres_touch,
+    Coefficients, ContactHistory, ContactModel, HistoryLanes, Side, SideRows, sphere_sphere,
+    spheres_touch,
 };
-use crate::dem::world::{Kin, SphereLoad};
+use crate::dem::world::SphereLoad;
 
 /// One block of a pair phase: its pairs, their history, and the loads of the slots they can touch.
 pub(crate) struct PairBlock<'a> {
@@ -39,7 +40,7 @@ const TOUCH_WINDOW: usize = 64;
 /// the empty lanes and drops their results.
 pub(crate) fn pair_block(
     block: PairBlock<'_>,
-    kin: &[Kin],
+    kin: &[SideRows],
     balls: &[[f64; 4]],
     dense: &[Coefficients],
     n_mat: usize,
@@ -76,9 +77,9 @@ pub(crate) fn pair_block(
             let ks: [usize; LANES] =
                 std::array::from_fn(|l| batch.get(l).copied().unwrap_or(batch[0]));
             let ends = ks.map(|k| pairs[k].map(|s| &kin[s as usize]));
-            let side_a = Side::gather(ends.map(|[a, _]| &a.side), with_com);
-            let side_b = Side::gather(ends.map(|[_, b]| &b.side), with_com);
-            let kind = ends.map(|[a, b]| a.material as usize * n_mat + b.material as usize);
+            let side_a = Side::from_rows(ends.map(|[a, _]| a), with_com);
+            let side_b = Side::from_rows(ends.map(|[_, b]| b), with_com);
+            let kind = ends.map(|[a, b]| a.material() * n_mat + b.material());
             // Usually one material pair throughout: its coefficients once, not four lanes packed.
             let params = if kind.iter().all(|&q| q == kind[0]) {
                 Coefficients::splat(&dense[kind[0]])
@@ -89,6 +90,8 @@ pub(crate) fn pair_block(
             let mut scratch = sphere_sphere(&side_a, &side_b);
             let frac = scratch.delta_n_m / side_a.radius_m.min(side_b.radius_m);
             let f = model.evaluate(&params, &mut scratch, &mut lanes, dt);
+            let (force, torque_i, torque_j) = (rows(f.force_i), rows(f.torque_i), rows(f.torque_j));
+            let (roll_i, roll_j) = (rows(f.roll_i), rows(f.roll_j));
             for (l, &k) in ks.iter().enumerate().take(batch.len()) {
                 history[k] = lanes.lane(l);
                 if lane(frac, l) > worst.0 {
@@ -96,13 +99,13 @@ pub(crate) fn pair_block(
                 }
                 let [a, b] = pairs[k].map(|s| s as usize - load_base);
                 let la = &mut load[a];
-                la.force += f.force_i.lane(l);
-                la.torque += f.torque_i.lane(l);
-                la.roll += f.roll_i.lane(l);
+                la.force.add(force[l]);
+                la.torque.add(torque_i[l]);
+                la.roll.add(roll_i[l]);
                 let lb = &mut load[b];
-                lb.force -= f.force_i.lane(l);
-                lb.torque += f.torque_j.lane(l);
-                lb.roll += f.roll_j.lane(l);
+                lb.force.sub(force[l]);
+                lb.torque.add(torque_j[l]);
+                lb.roll.add(roll_j[l]);
             }
             contacts += batch.len();
         }

@@ -22,8 +22,9 @@ use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
+use crate::dem::contact::lanes::Row;
 use crate::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryLanes, sphere_wall,
+    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryLanes, SideRows, sphere_wall,
     sphere_wall_with_normal, unit_or_zero,
 };
 use crate::dem::integrate::{RotationScheme, rotate_body};
@@ -88,21 +89,14 @@ impl Default for WorldConfig {
     }
 }
 
-/// What the contact kernels need of one sphere, gathered once per step in slot order: one packed record
-/// per sphere instead of nine scattered arrays read for every contact side.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Kin {
-    pub(crate) side: ContactSide,
-    pub(crate) material: u32,
-}
-
-/// Contact loads summed onto one sphere (slot order): force, tangential torque about the sphere centre,
-/// rolling torque on its body.
+/// Contact loads summed onto one sphere (slot order), in rows (fourth value zero) so that the pair kernel
+/// adds a lane's result with one vector operation per quantity: force, tangential torque about the sphere
+/// centre, rolling torque on its body.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct SphereLoad {
-    pub(crate) force: DVec3,
-    pub(crate) torque: DVec3,
-    pub(crate) roll: DVec3,
+    pub(crate) force: Row,
+    pub(crate) torque: Row,
+    pub(crate) roll: Row,
 }
 
 /// Wall-clock time spent in each phase since the world was made.
@@ -203,9 +197,11 @@ pub struct World {
     /// Phase timings.
     pub times: PhaseTimes,
     neighbors: NeighborList,
-    kin: Vec<Kin>,
+    /// What the contact kernels need of each sphere, gathered once per step in slot order: one record
+    /// per slot instead of nine scattered arrays read for every contact side.
+    kin: Vec<SideRows>,
     /// Centre and radius per slot (x, y, z, R), a copy of `kin` that the touch test of the pair
-    /// kernel reads: four pairs' worth per cache line instead of one.
+    /// kernel reads: two slots per cache line instead of one slot in five.
     balls: Vec<[f64; 4]>,
     load: Vec<SphereLoad>,
     /// ω/|ω| per body, set with ω in the first phase.
@@ -360,13 +356,7 @@ impl World {
             .rebuild(&self.spheres, &self.include, &self.walls);
         let m = self.neighbors.slots();
         self.balls.resize(m, [0.0; 4]);
-        self.kin.resize(
-            m,
-            Kin {
-                side: ContactSide::at_rest(),
-                material: 0,
-            },
-        );
+        self.kin.resize(m, SideRows::default());
         self.load.resize(m, SphereLoad::default());
         self.omega_unit = self.bodies.omega.iter().map(|&w| unit_or_zero(w)).collect();
         self.inv_inertia_world = (self.bodies.quat.iter().zip(&self.bodies.inv_inertia))
@@ -607,50 +597,52 @@ impl World {
                 let s = sphere_of_slot[a] as usize;
                 let b = spheres.body[s] as usize;
                 let x = spheres.pos[s];
-                kin[k] = Kin {
-                    side: ContactSide {
-                        pos: x,
-                        vel: spheres.vel[s],
-                        omega: bodies.omega[b],
-                        omega_unit: omega_unit[b],
-                        radius_m: spheres.radius_m[s],
-                        body_mass_kg: bodies.mass_kg[b],
-                        body_com: bodies.pos[b],
-                    },
-                    material: spheres.material[s] as u32,
+                let side = ContactSide {
+                    pos: x,
+                    vel: spheres.vel[s],
+                    omega: bodies.omega[b],
+                    omega_unit: omega_unit[b],
+                    radius_m: spheres.radius_m[s],
+                    body_mass_kg: bodies.mass_kg[b],
+                    body_com: bodies.pos[b],
                 };
-                balls[k] = [x.x, x.y, x.z, spheres.radius_m[s]];
+                let material = spheres.material[s] as usize;
+                kin[k] = SideRows::new(&side, material);
+                balls[k] = [x.x, x.y, x.z, side.radius_m];
                 moved |= (x - pos_at_build[a]).length_squared() > limit_sq;
-                let mut acc = SphereLoad::default();
+                let (mut force, mut torque, mut roll) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
                 let (c_lo, c_hi) = (wall_row_start[a] as usize, wall_row_start[a + 1] as usize);
                 for c in c_lo..c_hi {
                     let wall = &walls[wall_pairs[c][1] as usize];
                     let h = &mut history[c - c0];
-                    let side = &kin[k].side;
                     let scratch = match wall.touch(x, side.radius_m) {
                         Some(WallTouch::Plane(normal, delta)) => Some(sphere_wall_with_normal(
-                            side,
+                            &side,
                             normal,
                             delta,
                             wall.velocity_m_s,
                         )),
-                        Some(WallTouch::Point(p)) => sphere_wall(side, p, wall.velocity_m_s),
+                        Some(WallTouch::Point(p)) => sphere_wall(&side, p, wall.velocity_m_s),
                         None => None,
                     };
                     let Some(mut scratch) = scratch else {
                         *h = ContactHistory::default();
                         continue;
                     };
-                    let p = &dense[kin[k].material as usize * n_mat + wall.material as usize];
+                    let p = &dense[material * n_mat + wall.material as usize];
                     let mut lanes = HistoryLanes::from(*h);
                     let f = model.evaluate(p, &mut scratch, &mut lanes, dt);
                     *h = lanes.into();
-                    acc.force += DVec3::from(f.force_i);
-                    acc.torque += DVec3::from(f.torque_i);
-                    acc.roll += DVec3::from(f.roll_i);
+                    force += DVec3::from(f.force_i);
+                    torque += DVec3::from(f.torque_i);
+                    roll += DVec3::from(f.roll_i);
                     contacts += 1;
                 }
-                load[k] = acc;
+                load[k] = SphereLoad {
+                    force: Row::new(force, 0.0),
+                    torque: Row::new(torque, 0.0),
+                    roll: Row::new(roll, 0.0),
+                };
             }
             (contacts, moved)
         });
@@ -790,9 +782,10 @@ impl World {
                     let Some(acc) = load.get(slot as usize) else {
                         continue;
                     };
-                    roll += acc.roll;
-                    f += acc.force;
-                    t += (x - pos[b]).cross(acc.force) + acc.torque;
+                    let force = acc.force.vector();
+                    roll += acc.roll.vector();
+                    f += force;
+                    t += (x - pos[b]).cross(force) + acc.torque.vector();
                 }
                 if let Some(lim) = limiter {
                     roll = limit_rolling(roll, w[k], quat[b], inertia_kg_m2[b], step_dt, lim);

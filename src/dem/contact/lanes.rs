@@ -300,6 +300,76 @@ impl Vec3<Batch> {
     }
 }
 
+/// Four values in one 32-byte row, aligned so that a row never straddles a cache line: a vector
+/// (x, y, z) and one more value. Per-slot records are kept in rows so that four slots' rows become four
+/// batches by a 4 × 4 transpose (vector loads and shuffles) instead of sixteen scalar loads.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub struct Row(pub [f64; 4]);
+
+impl Row {
+    /// (v.x, v.y, v.z, w).
+    #[inline(always)]
+    pub fn new(v: DVec3, w: f64) -> Self {
+        Self([v.x, v.y, v.z, w])
+    }
+    /// The vector part.
+    #[inline(always)]
+    pub fn vector(&self) -> DVec3 {
+        DVec3::new(self.0[0], self.0[1], self.0[2])
+    }
+    /// `self + other`, component by component (the IEEE sums of `DVec3 + DVec3` and the fourth).
+    #[inline(always)]
+    pub fn add(&mut self, other: Row) {
+        self.0 = (f64x4::new(self.0) + f64x4::new(other.0)).to_array();
+    }
+    /// `self − other`, component by component.
+    #[inline(always)]
+    pub fn sub(&mut self, other: Row) {
+        self.0 = (f64x4::new(self.0) - f64x4::new(other.0)).to_array();
+    }
+}
+
+/// Four rows (one per lane) as four batches: the rows' first values, their second values, and so on.
+#[inline(always)]
+pub fn columns(rows: [&Row; LANES]) -> [Batch; 4] {
+    transpose(rows.map(|r| f64x4::new(r.0)))
+}
+
+/// A 3-vector of batches as one row per lane (fourth value zero); the inverse of [`columns`].
+#[inline(always)]
+pub fn rows(v: Vec3<Batch>) -> [Row; LANES] {
+    transpose([v.x, v.y, v.z, f64x4::splat(0.0)]).map(|r| Row(r.to_array()))
+}
+
+/// The 4 × 4 transpose: lane `l` of output `c` is lane `c` of input `l`. With AVX, four unpacks and four
+/// 128-bit permutes (the compiler does not find them on its own: it packs lane by lane).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[inline(always)]
+pub fn transpose(m: [Batch; 4]) -> [Batch; 4] {
+    use safe_arch::{m256d, permute2z_m256d, unpack_hi_m256d, unpack_lo_m256d};
+    let m: [m256d; 4] = m.map(bytemuck::cast);
+    // (m0.0 m1.0 m0.2 m1.2), (m0.1 m1.1 m0.3 m1.3), and the same of m2 and m3.
+    let (t0, t1) = (unpack_lo_m256d(m[0], m[1]), unpack_hi_m256d(m[0], m[1]));
+    let (t2, t3) = (unpack_lo_m256d(m[2], m[3]), unpack_hi_m256d(m[2], m[3]));
+    // 0x20: the low halves of both operands; 0x31: the high halves.
+    [
+        permute2z_m256d::<0x20>(t0, t2),
+        permute2z_m256d::<0x20>(t1, t3),
+        permute2z_m256d::<0x31>(t0, t2),
+        permute2z_m256d::<0x31>(t1, t3),
+    ]
+    .map(bytemuck::cast)
+}
+
+/// The 4 × 4 transpose: lane `l` of output `c` is lane `c` of input `l`.
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+#[inline(always)]
+pub fn transpose(m: [Batch; 4]) -> [Batch; 4] {
+    let m = m.map(f64x4::to_array);
+    std::array::from_fn(|c| f64x4::new([m[0][c], m[1][c], m[2][c], m[3][c]]))
+}
+
 /// One value per lane, packed.
 #[inline(always)]
 pub fn gather(v: [f64; LANES]) -> Batch {
@@ -351,6 +421,37 @@ mod tests {
             assert_eq!(lane(va.dot(vb), l).to_bits(), x.dot(y).to_bits());
             assert_eq!(lane(va.length(), l).to_bits(), x.length().to_bits());
         }
+    }
+
+    #[test]
+    fn rows_and_columns_transpose_exactly() {
+        let v = samples();
+        let rows_in: [Row; LANES] = std::array::from_fn(|l| Row::new(v[l], l as f64 - 0.0));
+        let c = columns(std::array::from_fn(|l| &rows_in[l]));
+        for (k, col) in c.iter().enumerate() {
+            for (l, row) in rows_in.iter().enumerate() {
+                assert_eq!(
+                    lane(*col, l).to_bits(),
+                    row.0[k].to_bits(),
+                    "value {k} of lane {l}"
+                );
+            }
+        }
+        let back = rows(Vec3::gather(v));
+        for l in 0..LANES {
+            assert_eq!(
+                back[l].0.map(f64::to_bits),
+                Row::new(v[l], 0.0).0.map(f64::to_bits)
+            );
+        }
+        // Row sums are DVec3 sums, component by component.
+        let mut sum = Row::new(v[0], 0.0);
+        sum.add(Row::new(v[1], 0.0));
+        sum.sub(Row::new(v[3], 0.0));
+        assert_eq!(
+            sum.vector().to_array().map(f64::to_bits),
+            (v[0] + v[1] - v[3]).to_array().map(f64::to_bits)
+        );
     }
 
     #[test]

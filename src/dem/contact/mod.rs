@@ -17,7 +17,7 @@ pub use rolling::{CdtOptions, EpsdOptions, LeverArm, RollingForce, RollingModel,
 pub use tangential::{CoulombReference, MindlinTangential};
 
 use crate::dem::mixing::PairParams;
-use lanes::{Batch, LANES, Real, Vec3, gather};
+use lanes::{Batch, LANES, Real, Row, Vec3, columns, gather};
 
 /// The state of one side of a contact, as the geometry stage needs it.
 #[derive(Clone, Copy, Debug)]
@@ -363,20 +363,64 @@ impl From<&ContactSide> for Side<f64> {
     }
 }
 
-impl Side<Batch> {
-    /// Each lane's side, packed; the body centres only `with_com` (else zero: the default model never
-    /// reads them, see [`ContactModel::needs_body_centres`]).
+/// One contact side in [`Row`]s, the record the pair kernel keeps per slot: four slots' records become
+/// a [`Side<Batch>`] by transposes ([`Side::from_rows`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SideRows {
+    /// Sphere-element centre (m) and radius (m).
+    pub ball: Row,
+    /// Velocity of the element centre (m/s) and the mass of the owning body (kg).
+    pub vel_mass: Row,
+    /// Angular velocity of the owning body (rad/s) and the element's material index.
+    pub omega_material: Row,
+    /// ω/|ω| of the owning body (fourth value unused).
+    pub omega_unit: Row,
+    /// Centre of mass of the owning body, m (fourth value unused).
+    pub body_com: Row,
+}
+
+impl SideRows {
+    /// The rows of `side`, made of material `material`.
     #[inline(always)]
-    pub fn gather(c: [&ContactSide; LANES], with_com: bool) -> Self {
+    pub fn new(side: &ContactSide, material: usize) -> Self {
         Self {
-            pos: Vec3::gather(c.map(|s| s.pos)),
-            vel: Vec3::gather(c.map(|s| s.vel)),
-            omega: Vec3::gather(c.map(|s| s.omega)),
-            omega_unit: Vec3::gather(c.map(|s| s.omega_unit)),
-            radius_m: gather(c.map(|s| s.radius_m)),
-            body_mass_kg: gather(c.map(|s| s.body_mass_kg)),
+            ball: Row::new(side.pos, side.radius_m),
+            vel_mass: Row::new(side.vel, side.body_mass_kg),
+            // A material index is a small integer, exact as an f64.
+            omega_material: Row::new(side.omega, material as f64),
+            omega_unit: Row::new(side.omega_unit, 0.0),
+            body_com: Row::new(side.body_com, 0.0),
+        }
+    }
+
+    /// The element's material index.
+    #[inline(always)]
+    pub fn material(&self) -> usize {
+        self.omega_material.0[3] as usize
+    }
+}
+
+impl Side<Batch> {
+    /// Each lane's side, transposed from its rows; the body centres only `with_com` (else zero: the
+    /// default model never reads them, see [`ContactModel::needs_body_centres`]).
+    #[inline(always)]
+    pub fn from_rows(r: [&SideRows; LANES], with_com: bool) -> Self {
+        let vector = |c: [Batch; 4]| Vec3 {
+            x: c[0],
+            y: c[1],
+            z: c[2],
+        };
+        let ball = columns(r.map(|s| &s.ball));
+        let vel_mass = columns(r.map(|s| &s.vel_mass));
+        Self {
+            pos: vector(ball),
+            vel: vector(vel_mass),
+            omega: vector(columns(r.map(|s| &s.omega_material))),
+            omega_unit: vector(columns(r.map(|s| &s.omega_unit))),
+            radius_m: ball[3],
+            body_mass_kg: vel_mass[3],
             body_com: if with_com {
-                Vec3::gather(c.map(|s| s.body_com))
+                vector(columns(r.map(|s| &s.body_com)))
             } else {
                 Vec3::zero()
             },
