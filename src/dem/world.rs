@@ -201,7 +201,8 @@ pub struct World {
     /// per slot instead of nine scattered arrays read for every contact side.
     kin: Vec<SideRows>,
     /// Centre and radius per slot (x, y, z, R), a copy of `kin` that the touch test of the pair
-    /// kernel reads: two slots per cache line instead of one slot in five.
+    /// kernel reads: two slots per cache line instead of a line per slot (measured: the touch test
+    /// reading the records instead is 4 ns per sphere-step slower).
     balls: Vec<[f64; 4]>,
     load: Vec<SphereLoad>,
     /// ω/|ω| per body, set with ω in the first phase.

@@ -38,21 +38,6 @@ pub struct ContactSide {
     pub body_com: DVec3,
 }
 
-impl ContactSide {
-    /// A placeholder side: at the origin, at rest, zero size.
-    pub fn at_rest() -> Self {
-        Self {
-            pos: DVec3::ZERO,
-            vel: DVec3::ZERO,
-            omega: DVec3::ZERO,
-            omega_unit: DVec3::ZERO,
-            radius_m: 0.0,
-            body_mass_kg: 0.0,
-            body_com: DVec3::ZERO,
-        }
-    }
-}
-
 /// Everything the stages share about one active contact (or, with `T` = [`Batch`], about
 /// [`LANES`](lanes::LANES) contacts at once).
 #[derive(Clone, Copy, Debug, Default)]
