@@ -609,7 +609,7 @@ impl World {
                 };
                 let material = spheres.material[s] as usize;
                 kin[k] = SideRows::new(&side, material);
-                balls[k] = [x.x, x.y, x.z, side.radius_m];
+                balls[k] = kin[k].ball.0;
                 moved |= (x - pos_at_build[a]).length_squared() > limit_sq;
                 let (mut force, mut torque, mut roll) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
                 let (c_lo, c_hi) = (wall_row_start[a] as usize, wall_row_start[a + 1] as usize);

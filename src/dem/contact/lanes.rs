@@ -426,7 +426,7 @@ mod tests {
     #[test]
     fn rows_and_columns_transpose_exactly() {
         let v = samples();
-        let rows_in: [Row; LANES] = std::array::from_fn(|l| Row::new(v[l], l as f64 - 0.0));
+        let rows_in: [Row; LANES] = std::array::from_fn(|l| Row::new(v[l], l as f64));
         let c = columns(std::array::from_fn(|l| &rows_in[l]));
         for (k, col) in c.iter().enumerate() {
             for (l, row) in rows_in.iter().enumerate() {
