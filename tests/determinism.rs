@@ -12,6 +12,12 @@ use repose::rng::SeededRng;
 /// 240 bodies (a third of them three-sphere clumps) thrown into a cylinder on a plate; `renumber` makes
 /// the world re-store its bodies in spatial order at rebuilds, as large worlds do.
 fn world(renumber: bool) -> World {
+    scene(renumber, true, true)
+}
+
+/// The scene of [`world`], with or without the clumps (all lone spheres then), and with or without the
+/// fused body phase of lone-sphere worlds.
+fn scene(renumber: bool, clumps: bool, fused: bool) -> World {
     let mut table = PairTable::default();
     let coal = table.add_material(Material {
         poisson: 0.3,
@@ -49,6 +55,7 @@ fn world(renumber: bool) -> World {
             // Small as it is, this world must take the multi-threaded path.
             parallel_min_spheres: 0,
             spatial_order_min_spheres: if renumber { 0 } else { usize::MAX },
+            fuse_lone_sphere_phases: fused,
             ..Default::default()
         },
     );
@@ -105,7 +112,7 @@ fn world(renumber: bool) -> World {
             rng.range(-0.5, 0.5),
             -rng.range(0.0, 1.0),
         );
-        let (mp, radii): (&_, &[f64]) = if k % 3 == 0 {
+        let (mp, radii): (&_, &[f64]) = if clumps && k % 3 == 0 {
             (&tri_mp, &tri_radii)
         } else {
             (&sphere, &[0.005])
@@ -203,5 +210,48 @@ fn renumbering_changes_only_the_order_of_sums() {
         let (p, s) = (plain.body_index(id), spatial.body_index(id));
         assert_eq!(plain.bodies.tag[p], spatial.bodies.tag[s]);
         assert_eq!(plain.bodies.mass_kg[p], spatial.bodies.mass_kg[s]);
+    }
+}
+
+/// A renumbered world of lone spheres runs its body phase inside the gather; that must give the bits of
+/// the separate phases, with one thread and with two, through rebuilds and wall contacts.
+#[test]
+fn fused_body_phase_gives_the_same_bits() {
+    let steps = |threads: usize, fused: bool| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut w = scene(true, false, fused);
+            let (mut walls, mut pairs) = (0, 0);
+            for _ in 0..1500 {
+                w.step();
+                walls = walls.max(w.last_wall_contacts);
+                pairs = pairs.max(w.last_pair_contacts);
+            }
+            (w, walls, pairs)
+        })
+    };
+    let (separate, walls, pairs) = steps(1, false);
+    assert!(
+        walls > 20 && pairs > 20,
+        "at most {walls} wall and {pairs} pair contacts: nothing tested"
+    );
+    assert!(separate.neighbor_builds() > 5, "too few rebuilds");
+    assert!(separate.times.integrate > std::time::Duration::ZERO);
+    for threads in [1, 2] {
+        let (fused, _, _) = steps(threads, true);
+        assert_eq!(
+            fused.times.integrate,
+            std::time::Duration::ZERO,
+            "the fused world ran the separate body phase"
+        );
+        assert_eq!(fused.neighbor_builds(), separate.neighbor_builds());
+        assert_eq!(
+            state_hash(&fused),
+            state_hash(&separate),
+            "{threads} threads"
+        );
     }
 }

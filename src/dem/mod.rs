@@ -14,6 +14,7 @@ mod pair_kernel;
 pub mod renumber;
 pub mod team;
 pub mod timestep;
+mod wall_stage;
 pub mod walls;
 pub mod world;
 

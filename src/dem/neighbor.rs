@@ -302,6 +302,27 @@ impl NeighborList {
         self.wall_row_start = wall_row_start;
         self.builds += 1;
     }
+
+    /// Follows a renumbering of the spheres (`sphere_order`: old index per new position, as
+    /// `renumber::apply` returns it): the slots, pairs and histories stay, only the sphere indices
+    /// they refer to change (keys are by sphere id and need nothing).
+    pub fn renumber_spheres(&mut self, sphere_order: &[u32]) {
+        let mut new_of_old = vec![u32::MAX; sphere_order.len()];
+        for (new, &old) in sphere_order.iter().enumerate() {
+            new_of_old[old as usize] = new as u32;
+        }
+        for s in &mut self.sphere_of_slot {
+            *s = new_of_old[*s as usize];
+        }
+        self.slot_of_sphere = sphere_order
+            .iter()
+            .map(|&old| self.slot_of_sphere[old as usize])
+            .collect();
+        for p in &mut self.pair_spheres {
+            let (i, j) = (new_of_old[p[0] as usize], new_of_old[p[1] as usize]);
+            *p = [i.min(j), i.max(j)];
+        }
+    }
 }
 
 /// CSR row starts of pairs sorted by their first entry, over `m` rows.

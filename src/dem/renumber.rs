@@ -37,9 +37,11 @@ fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
 }
 
 /// Re-stores bodies in `order` (old index per new position) and their spheres in the same order, each
-/// body's spheres contiguous and in their template order. The structs are taken apart field by field with
-/// no `..`, so a field added to `Bodies` or `Spheres` does not compile until it is placed here too.
-pub fn apply(bodies: &mut Bodies, spheres: &mut Spheres, order: &[u32]) {
+/// body's spheres contiguous and in their template order; returns the spheres' order (old index per new
+/// position), for the neighbour list (`NeighborList::renumber_spheres`). The structs are taken apart
+/// field by field with no `..`, so a field added to `Bodies` or `Spheres` does not compile until it is
+/// placed here too.
+pub fn apply(bodies: &mut Bodies, spheres: &mut Spheres, order: &[u32]) -> Vec<u32> {
     let sphere_order: Vec<u32> = order
         .iter()
         .flat_map(|&b| {
@@ -111,6 +113,7 @@ pub fn apply(bodies: &mut Bodies, spheres: &mut Spheres, order: &[u32]) {
         .enumerate()
         .flat_map(|(k, &n)| std::iter::repeat_n(k as u32, n as usize))
         .collect();
+    sphere_order
 }
 
 #[cfg(test)]

@@ -24,8 +24,7 @@ use serde::{Deserialize, Serialize};
 use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
 use crate::dem::contact::lanes::Row;
 use crate::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryLanes, SideRows, sphere_wall,
-    sphere_wall_with_normal, unit_or_zero,
+    Coefficients, ContactHistory, ContactModel, ContactSide, SideRows, unit_or_zero,
 };
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::PairTable;
@@ -33,7 +32,8 @@ use crate::dem::neighbor::NeighborList;
 use crate::dem::pair_kernel::{PairBlock, pair_block};
 use crate::dem::renumber;
 use crate::dem::team::{Team, balanced_ranges};
-use crate::dem::walls::{Wall, WallTouch};
+use crate::dem::wall_stage::WallStage;
+use crate::dem::walls::Wall;
 
 /// Opt-in limiter against CDT chatter at rest (physics.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,6 +66,14 @@ pub struct WorldConfig {
     /// rebuilds (`renumber.rs`), so body indices change; ids ([`World::body_index`]) do not.
     #[serde(default = "default_large_world_spheres")]
     pub spatial_order_min_spheres: usize,
+    /// Run the body phase inside the gather when the world is lone spheres in slot order
+    /// ([`World::integrate_and_gather`]; the same bits either way, `tests/determinism.rs`).
+    #[serde(default = "fused_by_default")]
+    pub fuse_lone_sphere_phases: bool,
+}
+
+fn fused_by_default() -> bool {
+    true
 }
 
 /// Where a world counts as large: it steps on the thread team and is kept in spatial order.
@@ -85,6 +93,7 @@ impl Default for WorldConfig {
             kill_below_z_m: None,
             parallel_min_spheres: default_large_world_spheres(),
             spatial_order_min_spheres: default_large_world_spheres(),
+            fuse_lone_sphere_phases: fused_by_default(),
         }
     }
 }
@@ -205,6 +214,14 @@ pub struct World {
     /// reading the records instead is 4 ns per sphere-step slower).
     balls: Vec<[f64; 4]>,
     load: Vec<SphereLoad>,
+    /// The wall candidates' histories written by this step's gather, aligned with
+    /// `neighbors.wall_history` (which holds the last step's) and swapped with it once the layout is
+    /// final (`wall_stage.rs`).
+    wall_history_next: Vec<ContactHistory>,
+    /// Every body a lone isotropic sphere, and slot a = sphere a = body a for every active body (what
+    /// renumbering makes of a world of spheres): the step then runs the body phase inside the gather
+    /// ([`World::integrate_and_gather`]).
+    lone_spheres_in_slot_order: bool,
     /// ω/|ω| per body, set with ω in the first phase.
     omega_unit: Vec<DVec3>,
     /// World-frame inverse inertia tensor per body, set with the orientation in the first phase.
@@ -255,6 +272,8 @@ impl World {
             kin: Vec::new(),
             balls: Vec::new(),
             load: Vec::new(),
+            wall_history_next: Vec::new(),
+            lone_spheres_in_slot_order: false,
             omega_unit: Vec::new(),
             inv_inertia_world: Vec::new(),
             include: Vec::new(),
@@ -335,18 +354,10 @@ impl World {
         t
     }
 
-    /// Re-lays storage after bodies or walls were added and rebuilds the neighbour list; a large world first
-    /// re-stores its bodies in the order of the previous build's slots.
+    /// Re-lays storage after bodies or walls were added and rebuilds the neighbour list; a large world then
+    /// re-stores its bodies in the order of the new slots (so a world of lone spheres has slot a = sphere
+    /// a = body a until the next rebuild).
     fn refresh_layout(&mut self) {
-        if self.spheres.pos.len() >= self.config.spatial_order_min_spheres
-            && let Some(order) =
-                renumber::spatial_order(&self.bodies, &self.neighbors.slot_of_sphere)
-        {
-            renumber::apply(&mut self.bodies, &mut self.spheres, &order);
-            for (b, &id) in self.bodies.id.iter().enumerate() {
-                self.index_of_id[id as usize] = b as u32;
-            }
-        }
         self.include = self
             .spheres
             .body
@@ -355,16 +366,52 @@ impl World {
             .collect();
         self.neighbors
             .rebuild(&self.spheres, &self.include, &self.walls);
+        if self.spheres.pos.len() >= self.config.spatial_order_min_spheres
+            && let Some(order) =
+                renumber::spatial_order(&self.bodies, &self.neighbors.slot_of_sphere)
+        {
+            let sphere_order = renumber::apply(&mut self.bodies, &mut self.spheres, &order);
+            self.neighbors.renumber_spheres(&sphere_order);
+            self.include = sphere_order
+                .iter()
+                .map(|&old| self.include[old as usize])
+                .collect();
+            for (b, &id) in self.bodies.id.iter().enumerate() {
+                self.index_of_id[id as usize] = b as u32;
+            }
+        }
         let m = self.neighbors.slots();
         self.balls.resize(m, [0.0; 4]);
         self.kin.resize(m, SideRows::default());
         self.load.resize(m, SphereLoad::default());
+        self.wall_history_next
+            .resize(self.neighbors.wall_pairs.len(), ContactHistory::default());
+        self.lone_spheres_in_slot_order =
+            self.config.fuse_lone_sphere_phases && self.lone_spheres_in_slot_order();
         self.omega_unit = self.bodies.omega.iter().map(|&w| unit_or_zero(w)).collect();
         self.inv_inertia_world = (self.bodies.quat.iter().zip(&self.bodies.inv_inertia))
             .map(|(&q, &inv)| inverse_inertia_in_world(DMat3::from_quat(q), inv))
             .collect();
         self.shares.team_size = 0;
         self.dirty = false;
+    }
+
+    /// Whether the world is lone isotropic spheres with slot a = sphere a = body a for every active body
+    /// and only inactive bodies after them (see the field of that name).
+    fn lone_spheres_in_slot_order(&self) -> bool {
+        let b = &self.bodies;
+        let m = self.neighbors.slots();
+        (0..b.len()).all(|k| {
+            b.sphere_count[k] == 1
+                && b.first_sphere[k] as usize == k
+                && Bodies::is_isotropic(b.inv_inertia[k])
+                && (b.active[k] == (k < m))
+        }) && self
+            .neighbors
+            .sphere_of_slot
+            .iter()
+            .enumerate()
+            .all(|(a, &s)| s as usize == a)
     }
 
     /// Recomputes the work shares when the layout or the team size changed.
@@ -427,24 +474,35 @@ impl World {
             self.refresh_layout();
             self.times.neighbor += t.elapsed();
             if self.steps == 0 {
-                self.compute_contacts(&team);
+                self.compute_contacts(&team, None);
                 self.accumulate_and_kick(&team, 0.0);
             }
         }
         let dt = self.config.dt_s;
         let t0 = Instant::now();
-        self.kick_drift_place(&team, dt);
+        // Walls first: their prescribed motion does not depend on the bodies, and the fused phase below
+        // evaluates the wall contacts.
         for w in &mut self.walls {
             w.advance(dt);
         }
-        self.times.integrate += t0.elapsed();
+        let (mut gathered, mut moved) = (None, false);
+        if self.lone_spheres_in_slot_order && !self.dirty {
+            let (contacts, m) = self.integrate_and_gather(&team, dt);
+            self.times.walls += t0.elapsed();
+            (gathered, moved) = (Some(contacts), m);
+        } else {
+            self.kick_drift_place(&team, dt);
+            self.times.integrate += t0.elapsed();
+        }
         self.apply_kill_plane();
-        if self.dirty || self.neighbors.walls_moved(&self.walls) {
+        if self.dirty || moved || self.neighbors.walls_moved(&self.walls) {
             let t = Instant::now();
             self.refresh_layout();
             self.times.neighbor += t.elapsed();
+            // The fused phase gathered on the old layout; compute_contacts gathers on the new one.
+            gathered = None;
         }
-        self.compute_contacts(&team);
+        self.compute_contacts(&team, gathered);
         let t3 = Instant::now();
         self.accumulate_and_kick(&team, dt);
         self.times.accumulate += t3.elapsed();
@@ -565,32 +623,32 @@ impl World {
     /// slot's load. Returns the wall contact count and whether a sphere moved far enough to need a rebuild.
     fn gather_and_walls(&mut self, team: &Team) -> (usize, bool) {
         self.refresh_shares(team.size());
-        let dt = self.config.dt_s;
-        let model = self.config.model;
-        let n_mat = self.table.len();
-        let dense = &self.dense;
         let bodies = &self.bodies;
         let omega_unit = &self.omega_unit;
         let spheres = &self.spheres;
-        let walls = &self.walls;
-        let nl = &mut self.neighbors;
+        let nl = &self.neighbors;
+        let stage = WallStage {
+            walls: &self.walls,
+            wall_pairs: &nl.wall_pairs,
+            wall_row_start: &nl.wall_row_start,
+            history: &nl.wall_history,
+            dense: &self.dense,
+            n_mat: self.table.len(),
+            model: self.config.model,
+            dt_s: self.config.dt_s,
+        };
         let limit_sq = nl.rebuild_limit_sq();
+        let (sphere_of_slot, pos_at_build) = (&nl.sphere_of_slot, &nl.pos_at_build);
         let (ranges, wall_ranges) = (&self.shares.slots, &self.shares.wall_candidates);
-        let (sphere_of_slot, wall_pairs, wall_row_start, pos_at_build) = (
-            &nl.sphere_of_slot,
-            &nl.wall_pairs,
-            &nl.wall_row_start,
-            &nl.pos_at_build,
-        );
         let parts: Vec<_> = split_ranges(&mut self.kin, ranges)
             .into_iter()
             .zip(split_ranges(&mut self.balls, ranges))
             .zip(split_ranges(&mut self.load, ranges))
-            .zip(split_ranges(&mut nl.wall_history, wall_ranges))
+            .zip(split_ranges(&mut self.wall_history_next, wall_ranges))
             .zip(ranges.iter().zip(wall_ranges))
             .map(|((((k, g), l), h), (&(a0, _), &(c0, _)))| (a0, c0, k, g, l, h))
             .collect();
-        let results = team.map_parts(parts, |(a0, c0, kin, balls, load, history)| {
+        let results = team.map_parts(parts, |(a0, c0, kin, balls, load, next)| {
             let mut contacts = 0usize;
             let mut moved = false;
             for k in 0..kin.len() {
@@ -608,42 +666,9 @@ impl World {
                     body_com: bodies.pos[b],
                 };
                 let material = spheres.material[s] as usize;
-                kin[k] = SideRows::new(&side, material);
-                balls[k] = kin[k].ball.0;
+                write_slot(&mut kin[k], &mut balls[k], &side, material);
                 moved |= (x - pos_at_build[a]).length_squared() > limit_sq;
-                let (mut force, mut torque, mut roll) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
-                let (c_lo, c_hi) = (wall_row_start[a] as usize, wall_row_start[a + 1] as usize);
-                for c in c_lo..c_hi {
-                    let wall = &walls[wall_pairs[c][1] as usize];
-                    let h = &mut history[c - c0];
-                    let scratch = match wall.touch(x, side.radius_m) {
-                        Some(WallTouch::Plane(normal, delta)) => Some(sphere_wall_with_normal(
-                            &side,
-                            normal,
-                            delta,
-                            wall.velocity_m_s,
-                        )),
-                        Some(WallTouch::Point(p)) => sphere_wall(&side, p, wall.velocity_m_s),
-                        None => None,
-                    };
-                    let Some(mut scratch) = scratch else {
-                        *h = ContactHistory::default();
-                        continue;
-                    };
-                    let p = &dense[material * n_mat + wall.material as usize];
-                    let mut lanes = HistoryLanes::from(*h);
-                    let f = model.evaluate(p, &mut scratch, &mut lanes, dt);
-                    *h = lanes.into();
-                    force += DVec3::from(f.force_i);
-                    torque += DVec3::from(f.torque_i);
-                    roll += DVec3::from(f.roll_i);
-                    contacts += 1;
-                }
-                load[k] = SphereLoad {
-                    force: Row::new(force, 0.0),
-                    torque: Row::new(torque, 0.0),
-                    roll: Row::new(roll, 0.0),
-                };
+                contacts += stage.slot_load(a, &side, material, (next, c0), &mut load[k]);
             }
             (contacts, moved)
         });
@@ -652,19 +677,135 @@ impl World {
             .fold((0, false), |(c, m), &(rc, rm)| (c + rc, m || rm))
     }
 
-    fn compute_contacts(&mut self, team: &Team) {
-        let t0 = Instant::now();
-        let (mut wall_contacts, moved) = self.gather_and_walls(team);
-        let mut t1 = Instant::now();
-        if moved {
-            self.refresh_layout();
-            let t = Instant::now();
-            self.times.neighbor += t - t1;
-            wall_contacts = self.gather_and_walls(team).0;
-            t1 = Instant::now();
-            self.times.walls += t1 - t;
+    /// Worlds of lone spheres in slot order ([`World::lone_spheres_in_slot_order`]): the body phase and
+    /// the gather in one pass over the slots, so each sphere's new state goes from registers into its slot
+    /// record instead of through the body and sphere arrays. The same operations in the same order as
+    /// [`World::kick_drift_place`] then [`World::gather_and_walls`], so the same bits
+    /// (`tests/determinism.rs`). Returns the wall contact count and whether a rebuild is due.
+    fn integrate_and_gather(&mut self, team: &Team, dt: f64) -> (usize, bool) {
+        self.refresh_shares(team.size());
+        let h = 0.5 * dt;
+        let nl = &self.neighbors;
+        let stage = WallStage {
+            walls: &self.walls,
+            wall_pairs: &nl.wall_pairs,
+            wall_row_start: &nl.wall_row_start,
+            history: &nl.wall_history,
+            dense: &self.dense,
+            n_mat: self.table.len(),
+            model: self.config.model,
+            dt_s: self.config.dt_s,
+        };
+        let limit_sq = nl.rebuild_limit_sq();
+        let pos_at_build = &nl.pos_at_build;
+        let Bodies {
+            pos,
+            vel,
+            ang_mom,
+            omega,
+            mass_kg,
+            inv_mass,
+            inv_inertia,
+            force,
+            torque,
+            ..
+        } = &mut self.bodies;
+        let Spheres {
+            pos: s_pos,
+            vel: s_vel,
+            radius_m,
+            material,
+            ..
+        } = &mut self.spheres;
+        let (ranges, wall_ranges) = (&self.shares.slots, &self.shares.wall_candidates);
+        // Slot a holds sphere a of body a, so one set of ranges cuts slot, sphere and body arrays.
+        let mut parts = Vec::with_capacity(ranges.len());
+        for (
+            (((((((((x, v), l), w), wu), sx), sv), kin), balls), load),
+            (next, (&(a0, _), &(c0, _))),
+        ) in split_ranges(pos, ranges)
+            .into_iter()
+            .zip(split_ranges(vel, ranges))
+            .zip(split_ranges(ang_mom, ranges))
+            .zip(split_ranges(omega, ranges))
+            .zip(split_ranges(&mut self.omega_unit, ranges))
+            .zip(split_ranges(s_pos, ranges))
+            .zip(split_ranges(s_vel, ranges))
+            .zip(split_ranges(&mut self.kin, ranges))
+            .zip(split_ranges(&mut self.balls, ranges))
+            .zip(split_ranges(&mut self.load, ranges))
+            .zip(
+                split_ranges(&mut self.wall_history_next, wall_ranges)
+                    .into_iter()
+                    .zip(ranges.iter().zip(wall_ranges)),
+            )
+        {
+            parts.push((a0, c0, x, v, l, w, wu, sx, sv, kin, balls, load, next));
         }
-        self.times.walls += if moved { Duration::ZERO } else { t1 - t0 };
+        let (mass_kg, radius_m, material) = (&*mass_kg, &*radius_m, &*material);
+        let results = team.map_parts(
+            parts,
+            |(a0, c0, x, v, l, w, wu, sx, sv, kin, balls, load, next)| {
+                let mut contacts = 0usize;
+                let mut moved = false;
+                for k in 0..x.len() {
+                    let a = a0 + k;
+                    v[k] += force[a] * (h * inv_mass[a]);
+                    l[k] += torque[a] * h;
+                    x[k] += v[k] * dt;
+                    w[k] = l[k] * inv_inertia[a].x;
+                    wu[k] = unit_or_zero(w[k]);
+                    sx[k] = x[k];
+                    sv[k] = v[k];
+                    let side = ContactSide {
+                        pos: x[k],
+                        vel: v[k],
+                        omega: w[k],
+                        omega_unit: wu[k],
+                        radius_m: radius_m[a],
+                        body_mass_kg: mass_kg[a],
+                        body_com: x[k],
+                    };
+                    let m = material[a] as usize;
+                    write_slot(&mut kin[k], &mut balls[k], &side, m);
+                    moved |= (x[k] - pos_at_build[a]).length_squared() > limit_sq;
+                    contacts += stage.slot_load(a, &side, m, (next, c0), &mut load[k]);
+                }
+                (contacts, moved)
+            },
+        );
+        results
+            .iter()
+            .fold((0, false), |(c, m), &(rc, rm)| (c + rc, m || rm))
+    }
+
+    /// Gathers (unless `gathered` already holds the wall contact count of a gather on the final layout),
+    /// rebuilds and gathers again when a sphere moved past the skin, takes the new wall histories, and
+    /// evaluates the sphere–sphere contacts.
+    fn compute_contacts(&mut self, team: &Team, gathered: Option<usize>) {
+        let t0 = Instant::now();
+        let mut t1 = t0;
+        let wall_contacts = match gathered {
+            Some(contacts) => contacts,
+            None => {
+                let (mut contacts, moved) = self.gather_and_walls(team);
+                t1 = Instant::now();
+                self.times.walls += t1 - t0;
+                if moved {
+                    self.refresh_layout();
+                    let t = Instant::now();
+                    self.times.neighbor += t - t1;
+                    contacts = self.gather_and_walls(team).0;
+                    t1 = Instant::now();
+                    self.times.walls += t1 - t;
+                }
+                contacts
+            }
+        };
+        std::mem::swap(
+            &mut self.neighbors.wall_history,
+            &mut self.wall_history_next,
+        );
         self.last_wall_contacts = wall_contacts;
 
         let mut contacts = 0;
@@ -808,6 +949,16 @@ impl World {
             }
         });
     }
+}
+
+/// Writes a slot's record and its compact (centre, radius) copy for the touch test, each built in place
+/// from `side`. Measured: copying one from the other, or both from a value returned here, goes through
+/// the stack, where a 32-byte load of rows stored 16 bytes at a time stalls on store forwarding (half
+/// the gather's samples in the lift; gather and walls about 25 % slower in the bench).
+#[inline(always)]
+fn write_slot(kin: &mut SideRows, ball: &mut [f64; 4], side: &ContactSide, material: usize) {
+    *kin = SideRows::new(side, material);
+    *ball = [side.pos.x, side.pos.y, side.pos.z, side.radius_m];
 }
 
 /// A diag(1/I) Aᵀ, the inverse inertia tensor in the world frame (A = the body's rotation matrix),

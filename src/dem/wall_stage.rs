@@ -1,0 +1,102 @@
+//! The sphere–wall contacts of one slot, which start the slot's load: shared by the gather phase and the
+//! fused phase of sphere-only worlds (`world.rs`).
+//!
+//! Histories are read from the last step's list and written to a second one, which the world swaps in
+//! once the step's layout is final. Until 2026-12-15 they were updated in place, so a step whose gather
+//! found a sphere past the skin and rebuilt the lists evaluated its wall contacts twice: the tangential
+//! (and EPSD) springs of those contacts took two increments in one step.
+
+use glam::DVec3;
+
+use crate::dem::contact::lanes::Row;
+use crate::dem::contact::{
+    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryLanes, sphere_wall,
+    sphere_wall_with_normal,
+};
+use crate::dem::walls::{Wall, WallTouch};
+use crate::dem::world::SphereLoad;
+
+/// What the wall contacts of one step read; the same for every slot.
+pub(crate) struct WallStage<'a> {
+    pub(crate) walls: &'a [Wall],
+    /// Candidate (slot, wall) pairs and their CSR row starts by slot (`NeighborList`).
+    pub(crate) wall_pairs: &'a [[u32; 2]],
+    pub(crate) wall_row_start: &'a [u32],
+    /// The candidates' histories after the last step, aligned with `wall_pairs`.
+    pub(crate) history: &'a [ContactHistory],
+    /// Per material pair (row-major), the contact coefficients.
+    pub(crate) dense: &'a [Coefficients],
+    pub(crate) n_mat: usize,
+    pub(crate) model: ContactModel,
+    pub(crate) dt_s: f64,
+}
+
+impl WallStage<'_> {
+    /// The wall contacts of slot `a` (sphere state `side`, material index `material`): writes the slot's
+    /// starting load to `load` (in place: a returned load is copied through the stack) and returns the
+    /// number of walls touched. Candidate c's new history goes to `next.0[c - next.1]`.
+    #[inline(always)]
+    pub(crate) fn slot_load(
+        &self,
+        a: usize,
+        side: &ContactSide,
+        material: usize,
+        next: (&mut [ContactHistory], usize),
+        load: &mut SphereLoad,
+    ) -> usize {
+        let candidates = self.wall_row_start[a] as usize..self.wall_row_start[a + 1] as usize;
+        if candidates.is_empty() {
+            *load = SphereLoad::default();
+            return 0;
+        }
+        self.candidates(candidates, side, material, next, load)
+    }
+
+    /// The candidates' contacts, out of line so that the gather and the fused phase share one copy: with
+    /// one copy inlined in each, the compiler left the rolling stage's branches out of line (called, not
+    /// inlined), and gather and walls took about 8 ns per sphere-step more in the bench.
+    #[inline(never)]
+    fn candidates(
+        &self,
+        candidates: std::ops::Range<usize>,
+        side: &ContactSide,
+        material: usize,
+        (next, next_base): (&mut [ContactHistory], usize),
+        load: &mut SphereLoad,
+    ) -> usize {
+        let (mut force, mut torque, mut roll) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+        let mut contacts = 0;
+        for c in candidates {
+            let wall = &self.walls[self.wall_pairs[c][1] as usize];
+            let scratch = match wall.touch(side.pos, side.radius_m) {
+                Some(WallTouch::Plane(normal, delta)) => Some(sphere_wall_with_normal(
+                    side,
+                    normal,
+                    delta,
+                    wall.velocity_m_s,
+                )),
+                Some(WallTouch::Point(p)) => sphere_wall(side, p, wall.velocity_m_s),
+                None => None,
+            };
+            let out = &mut next[c - next_base];
+            let Some(mut scratch) = scratch else {
+                *out = ContactHistory::default();
+                continue;
+            };
+            let p = &self.dense[material * self.n_mat + wall.material as usize];
+            let mut lanes = HistoryLanes::from(self.history[c]);
+            let f = self.model.evaluate(p, &mut scratch, &mut lanes, self.dt_s);
+            *out = lanes.into();
+            force += DVec3::from(f.force_i);
+            torque += DVec3::from(f.torque_i);
+            roll += DVec3::from(f.roll_i);
+            contacts += 1;
+        }
+        *load = SphereLoad {
+            force: Row::new(force, 0.0),
+            torque: Row::new(torque, 0.0),
+            roll: Row::new(roll, 0.0),
+        };
+        contacts
+    }
+}
