@@ -1,16 +1,20 @@
 //! The simulated world and its step pipeline.
 //!
 //! One step (velocity Verlet), each phase run by the world's thread team (see `team.rs`) on fixed shares:
-//! 1. per body: half kick of v and L, drift of x, rotation of q, sphere elements placed;
+//! 1. the walls' prescribed motion; per body: half kick of v and L, drift of x, rotation of q, sphere
+//!    elements placed;
 //! 2. removal below the kill plane; a neighbour-list rebuild when walls were added or moved more than
 //!    skin/2;
 //! 3. per slot (spatial order): the sphere states gathered into one compact array, the rebuild check
 //!    (a sphere moved more than skin/2), and the sphere–wall contacts of the wall candidates, which start
-//!    the slot's load;
+//!    the slot's load (`wall_stage.rs`);
 //! 4. sphere–sphere contacts block by block, even blocks then odd blocks (neighbor.rs), each contact
 //!    added to both slots' loads;
 //! 5. per body: loads summed over its spheres in sphere order, gravity, the optional rolling limiter, the
 //!    second half kick.
+//!
+//! A world of lone spheres kept in slot order runs 1 and 3 as one pass over the slots
+//! ([`World::integrate_and_gather`]), and rebuilds after it when the pass found a sphere past the skin.
 //!
 //! No two workers write the same element, and every sum runs in an order fixed by the geometry, so the
 //! result is bit-identical with any number of threads.
