@@ -13,8 +13,9 @@ use crate::dem::contact::{
     Coefficients, ContactHistory, ContactModel, ContactSide, HistoryLanes, sphere_wall,
     sphere_wall_with_normal,
 };
+use crate::dem::neighbor::NeighborList;
 use crate::dem::walls::{Wall, WallTouch};
-use crate::dem::world::SphereLoad;
+use crate::dem::world::{SphereLoad, WorldConfig};
 
 /// What the wall contacts of one step read; the same for every slot.
 pub(crate) struct WallStage<'a> {
@@ -31,7 +32,28 @@ pub(crate) struct WallStage<'a> {
     pub(crate) dt_s: f64,
 }
 
-impl WallStage<'_> {
+impl<'a> WallStage<'a> {
+    /// The stage of this step: `walls`, the candidates and histories of `nl`, the coefficients `dense`
+    /// of `n_mat` materials, and the model and time step of `config`.
+    pub(crate) fn new(
+        walls: &'a [Wall],
+        nl: &'a NeighborList,
+        dense: &'a [Coefficients],
+        n_mat: usize,
+        config: &WorldConfig,
+    ) -> Self {
+        Self {
+            walls,
+            wall_pairs: &nl.wall_pairs,
+            wall_row_start: &nl.wall_row_start,
+            history: &nl.wall_history,
+            dense,
+            n_mat,
+            model: config.model,
+            dt_s: config.dt_s,
+        }
+    }
+
     /// The wall contacts of slot `a` (sphere state `side`, material index `material`): writes the slot's
     /// starting load to `load` (in place: a returned load is copied through the stack) and returns the
     /// number of walls touched. Candidate c's new history goes to `next.0[c - next.1]`.

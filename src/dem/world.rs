@@ -631,16 +631,7 @@ impl World {
         let omega_unit = &self.omega_unit;
         let spheres = &self.spheres;
         let nl = &self.neighbors;
-        let stage = WallStage {
-            walls: &self.walls,
-            wall_pairs: &nl.wall_pairs,
-            wall_row_start: &nl.wall_row_start,
-            history: &nl.wall_history,
-            dense: &self.dense,
-            n_mat: self.table.len(),
-            model: self.config.model,
-            dt_s: self.config.dt_s,
-        };
+        let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
         let (sphere_of_slot, pos_at_build) = (&nl.sphere_of_slot, &nl.pos_at_build);
         let (ranges, wall_ranges) = (&self.shares.slots, &self.shares.wall_candidates);
@@ -690,16 +681,7 @@ impl World {
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let nl = &self.neighbors;
-        let stage = WallStage {
-            walls: &self.walls,
-            wall_pairs: &nl.wall_pairs,
-            wall_row_start: &nl.wall_row_start,
-            history: &nl.wall_history,
-            dense: &self.dense,
-            n_mat: self.table.len(),
-            model: self.config.model,
-            dt_s: self.config.dt_s,
-        };
+        let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
         let pos_at_build = &nl.pos_at_build;
         let Bodies {
