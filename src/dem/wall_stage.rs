@@ -19,17 +19,17 @@ use crate::dem::world::{SphereLoad, WorldConfig};
 
 /// What the wall contacts of one step read; the same for every slot.
 pub(crate) struct WallStage<'a> {
-    pub(crate) walls: &'a [Wall],
+    walls: &'a [Wall],
     /// Candidate (slot, wall) pairs and their CSR row starts by slot (`NeighborList`).
-    pub(crate) wall_pairs: &'a [[u32; 2]],
-    pub(crate) wall_row_start: &'a [u32],
+    wall_pairs: &'a [[u32; 2]],
+    wall_row_start: &'a [u32],
     /// The candidates' histories after the last step, aligned with `wall_pairs`.
-    pub(crate) history: &'a [ContactHistory],
+    history: &'a [ContactHistory],
     /// Per material pair (row-major), the contact coefficients.
-    pub(crate) dense: &'a [Coefficients],
-    pub(crate) n_mat: usize,
-    pub(crate) model: ContactModel,
-    pub(crate) dt_s: f64,
+    dense: &'a [Coefficients],
+    n_mat: usize,
+    model: ContactModel,
+    dt_s: f64,
 }
 
 impl<'a> WallStage<'a> {
@@ -55,8 +55,7 @@ impl<'a> WallStage<'a> {
     }
 
     /// The wall contacts of slot `a` (sphere state `side`, material index `material`): writes the slot's
-    /// starting load to `load` (in place: a returned load is copied through the stack) and returns the
-    /// number of walls touched. Candidate c's new history goes to `next.0[c - next.1]`.
+    /// starting load to `load` and returns the number of walls touched. Candidate c's new history goes to `next.0[c - next.1]`.
     #[inline(always)]
     pub(crate) fn slot_load(
         &self,

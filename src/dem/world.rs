@@ -565,9 +565,14 @@ impl World {
                 if !active[b] {
                     continue;
                 }
-                v[k] += force[b] * (h * inv_mass[b]);
-                l[k] += torque[b] * h;
-                x[k] += v[k] * dt;
+                kick_drift(
+                    (&mut x[k], &mut v[k], &mut l[k]),
+                    force[b],
+                    torque[b],
+                    inv_mass[b],
+                    h,
+                    dt,
+                );
                 let inv = inv_inertia[b];
                 let clump = sphere_count[b] > 1;
                 let inertia = (inertia_kg_m2[b], inv);
@@ -736,9 +741,15 @@ impl World {
                 let mut moved = false;
                 for k in 0..x.len() {
                     let a = a0 + k;
-                    v[k] += force[a] * (h * inv_mass[a]);
-                    l[k] += torque[a] * h;
-                    x[k] += v[k] * dt;
+                    kick_drift(
+                        (&mut x[k], &mut v[k], &mut l[k]),
+                        force[a],
+                        torque[a],
+                        inv_mass[a],
+                        h,
+                        dt,
+                    );
+                    // A lone sphere is isotropic: ω = L/I, as in `kick_drift_place`.
                     w[k] = l[k] * inv_inertia[a].x;
                     wu[k] = unit_or_zero(w[k]);
                     sx[k] = x[k];
@@ -937,10 +948,27 @@ impl World {
     }
 }
 
+/// The first half kick of v (force `f`, 1/m `inv_mass`) and L (torque `t`) over `h` = dt/2, then the
+/// drift of x over `dt`: shared by the body phase and the fused pass of lone spheres, which must give
+/// the same bits.
+#[inline(always)]
+fn kick_drift(
+    (x, v, l): (&mut DVec3, &mut DVec3, &mut DVec3),
+    f: DVec3,
+    t: DVec3,
+    inv_mass: f64,
+    h: f64,
+    dt: f64,
+) {
+    *v += f * (h * inv_mass);
+    *l += t * h;
+    *x += *v * dt;
+}
+
 /// Writes a slot's record and its compact (centre, radius) copy for the touch test, each built in place
-/// from `side`. Measured: copying one from the other, or both from a value returned here, goes through
-/// the stack, where a 32-byte load of rows stored 16 bytes at a time stalls on store forwarding (half
-/// the gather's samples in the lift; gather and walls about 25 % slower in the bench).
+/// from `side`. Reading the copy back from the record's first row right after storing it (a 32-byte
+/// load of a row stored 16 bytes at a time) stalls on store forwarding: half the gather's cpu-clock
+/// samples in the lift sat on that load (the bench's gather time did not measurably change).
 #[inline(always)]
 fn write_slot(kin: &mut SideRows, ball: &mut [f64; 4], side: &ContactSide, material: usize) {
     *kin = SideRows::new(side, material);
