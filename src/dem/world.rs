@@ -739,18 +739,28 @@ impl World {
             |(a0, c0, x, v, l, w, wu, sx, sv, kin, balls, load, next)| {
                 let mut contacts = 0usize;
                 let mut moved = false;
-                for k in 0..x.len() {
-                    let a = a0 + k;
+                // Every array cut to this share's length up front, so that the loop needs no bounds
+                // checks (each was a compare with a length spilled to the stack).
+                let n = x.len();
+                let (v, l, w, wu) = (&mut v[..n], &mut l[..n], &mut w[..n], &mut wu[..n]);
+                let (sx, sv, kin, balls) = (&mut sx[..n], &mut sv[..n], &mut kin[..n], &mut balls[..n]);
+                let load = &mut load[..n];
+                let shared = a0..a0 + n;
+                let (force, torque) = (&force[shared.clone()], &torque[shared.clone()]);
+                let (inv_mass, inv_inertia) = (&inv_mass[shared.clone()], &inv_inertia[shared.clone()]);
+                let (radius_m, mass_kg) = (&radius_m[shared.clone()], &mass_kg[shared.clone()]);
+                let (material, pos_at_build) = (&material[shared.clone()], &pos_at_build[shared]);
+                for k in 0..n {
                     kick_drift(
                         (&mut x[k], &mut v[k], &mut l[k]),
-                        force[a],
-                        torque[a],
-                        inv_mass[a],
+                        force[k],
+                        torque[k],
+                        inv_mass[k],
                         h,
                         dt,
                     );
                     // A lone sphere is isotropic: ω = L/I, as in `kick_drift_place`.
-                    w[k] = l[k] * inv_inertia[a].x;
+                    w[k] = l[k] * inv_inertia[k].x;
                     wu[k] = unit_or_zero(w[k]);
                     sx[k] = x[k];
                     sv[k] = v[k];
@@ -759,14 +769,14 @@ impl World {
                         vel: v[k],
                         omega: w[k],
                         omega_unit: wu[k],
-                        radius_m: radius_m[a],
-                        body_mass_kg: mass_kg[a],
+                        radius_m: radius_m[k],
+                        body_mass_kg: mass_kg[k],
                         body_com: x[k],
                     };
-                    let m = material[a] as usize;
+                    let m = material[k] as usize;
                     write_slot(&mut kin[k], &mut balls[k], &side, m);
-                    moved |= (x[k] - pos_at_build[a]).length_squared() > limit_sq;
-                    contacts += stage.slot_load(a, &side, m, (next, c0), &mut load[k]);
+                    moved |= (x[k] - pos_at_build[k]).length_squared() > limit_sq;
+                    contacts += stage.slot_load(a0 + k, &side, m, (next, c0), &mut load[k]);
                 }
                 (contacts, moved)
             },
