@@ -3,6 +3,7 @@
 #![doc = include_str!("README.md")]
 
 pub mod bodies;
+mod body_load;
 pub mod clump;
 pub mod contact;
 pub mod health;

@@ -26,6 +26,7 @@ use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
+use crate::dem::body_load::{BodyForcing, BodyState, LoadSums, half_kick};
 use crate::dem::contact::lanes::Row;
 use crate::dem::contact::{
     Coefficients, ContactHistory, ContactModel, ContactSide, SideRows, unit_or_zero,
@@ -472,7 +473,34 @@ impl World {
 
     /// Advances the world by one time step.
     pub fn step(&mut self) {
+        self.advance(false, false);
+    }
+
+    /// `n` steps, leaving the world bit for bit as `n` calls of [`World::step`] would. Between two of
+    /// them, a world of lone spheres in slot order runs the summation and second half kick of one step
+    /// inside the first pass of the next ([`World::integrate_and_gather`]): one pass over the spheres
+    /// less per step. The state in between is never visible, since the last step finishes its own.
+    pub fn run_steps(&mut self, n: u64) {
+        let mut pending = false;
+        for i in 0..n {
+            pending = self.advance(pending, i + 1 < n);
+        }
+    }
+
+    /// One step. `pending`: the last step left its summation and second half kick to this one. `defer`:
+    /// this step may leave its own to the next, which it does (and says so) when the next will run the
+    /// fused pass.
+    fn advance(&mut self, pending: bool, defer: bool) -> bool {
         let team = self.team();
+        // The fused pass runs whenever the last step's layout stands; run_steps lets nothing change it
+        // between steps, but a pending kick must not outlive a layout change either way.
+        let mut pending = pending;
+        if pending && (self.dirty || !self.lone_spheres_in_slot_order) {
+            let t = Instant::now();
+            self.accumulate_and_kick(&team, self.config.dt_s);
+            self.times.accumulate += t.elapsed();
+            pending = false;
+        }
         if self.dirty {
             let t = Instant::now();
             self.refresh_layout();
@@ -491,10 +519,11 @@ impl World {
         }
         let (mut gathered, mut moved) = (None, false);
         if self.lone_spheres_in_slot_order && !self.dirty {
-            let (contacts, m) = self.integrate_and_gather(&team, dt);
+            let (contacts, m) = self.integrate_and_gather(&team, dt, pending);
             self.times.walls += t0.elapsed();
             (gathered, moved) = (Some(contacts), m);
         } else {
+            debug_assert!(!pending, "a pending kick without the fused pass");
             self.kick_drift_place(&team, dt);
             self.times.integrate += t0.elapsed();
         }
@@ -507,11 +536,24 @@ impl World {
             gathered = None;
         }
         self.compute_contacts(&team, gathered);
-        let t3 = Instant::now();
-        self.accumulate_and_kick(&team, dt);
-        self.times.accumulate += t3.elapsed();
+        let deferred = defer && self.lone_spheres_in_slot_order && !self.dirty;
+        if !deferred {
+            let t3 = Instant::now();
+            self.accumulate_and_kick(&team, dt);
+            self.times.accumulate += t3.elapsed();
+        }
         self.time_s += dt;
         self.steps += 1;
+        deferred
+    }
+
+    /// What turns contact sums into body forces this step.
+    fn forcing(&self) -> BodyForcing {
+        BodyForcing {
+            gravity_m_s2: self.config.gravity_m_s2,
+            limiter: self.config.rolling_limiter,
+            dt_s: self.config.dt_s,
+        }
     }
 
     /// First half kick of v and L, drift of x, rotation of q, and the sphere elements placed (per body).
@@ -682,23 +724,27 @@ impl World {
     /// record instead of through the body and sphere arrays. The same operations in the same order as
     /// [`World::kick_drift_place`] then [`World::gather_and_walls`], so the same bits
     /// (`tests/determinism.rs`). Returns the wall contact count and whether a rebuild is due.
-    fn integrate_and_gather(&mut self, team: &Team, dt: f64) -> (usize, bool) {
+    fn integrate_and_gather(&mut self, team: &Team, dt: f64, pending_kick: bool) -> (usize, bool) {
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
+        let forcing = self.forcing();
         let nl = &self.neighbors;
         let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
         let pos_at_build = &nl.pos_at_build;
         let Bodies {
             pos,
+            quat,
             vel,
             ang_mom,
             omega,
             mass_kg,
             inv_mass,
+            inertia_kg_m2,
             inv_inertia,
             force,
             torque,
+            applied_force,
             ..
         } = &mut self.bodies;
         let Spheres {
@@ -747,18 +793,32 @@ impl World {
                 let load = &mut load[..n];
                 let shared = a0..a0 + n;
                 let (force, torque) = (&force[shared.clone()], &torque[shared.clone()]);
+                let (quat, inertia_kg_m2) = (&quat[shared.clone()], &inertia_kg_m2[shared.clone()]);
+                let applied_force = &applied_force[shared.clone()];
                 let (inv_mass, inv_inertia) = (&inv_mass[shared.clone()], &inv_inertia[shared.clone()]);
                 let (radius_m, mass_kg) = (&radius_m[shared.clone()], &mass_kg[shared.clone()]);
                 let (material, pos_at_build) = (&material[shared.clone()], &pos_at_build[shared]);
                 for k in 0..n {
-                    kick_drift(
-                        (&mut x[k], &mut v[k], &mut l[k]),
-                        force[k],
-                        torque[k],
-                        inv_mass[k],
-                        h,
-                        dt,
-                    );
+                    // The last step's summation and second half kick, as `accumulate_and_kick` does
+                    // them for a lone sphere (arm zero: the sphere centre is the body centre); its
+                    // ω = L/I would be overwritten below unread, so it is not formed.
+                    let (f, t) = if pending_kick {
+                        let mut sums = LoadSums::default();
+                        sums.add(&load[k], x[k] - x[k]);
+                        let body = BodyState {
+                            omega: w[k],
+                            quat: quat[k],
+                            inertia_kg_m2: inertia_kg_m2[k],
+                            mass_kg: mass_kg[k],
+                            applied_force: applied_force[k],
+                        };
+                        let (f, t) = forcing.total(sums, &body);
+                        half_kick(&mut v[k], &mut l[k], f, t, inv_mass[k], h);
+                        (f, t)
+                    } else {
+                        (force[k], torque[k])
+                    };
+                    kick_drift((&mut x[k], &mut v[k], &mut l[k]), f, t, inv_mass[k], h, dt);
                     // A lone sphere is isotropic: ω = L/I, as in `kick_drift_place`.
                     w[k] = l[k] * inv_inertia[k].x;
                     wu[k] = unit_or_zero(w[k]);
@@ -875,9 +935,7 @@ impl World {
     fn accumulate_and_kick(&mut self, team: &Team, dt: f64) {
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
-        let gravity = self.config.gravity_m_s2;
-        let limiter = self.config.rolling_limiter;
-        let step_dt = self.config.dt_s;
+        let forcing = self.forcing();
         let spheres = &self.spheres;
         let load = &self.load;
         let slot_of_sphere = &self.neighbors.slot_of_sphere;
@@ -919,33 +977,29 @@ impl World {
                     t_out[k] = DVec3::ZERO;
                     continue;
                 }
-                let mut f = DVec3::ZERO;
-                let mut t = DVec3::ZERO;
-                let mut roll = DVec3::ZERO;
+                let mut sums = LoadSums::default();
                 let members =
                     first_sphere[b] as usize..(first_sphere[b] + sphere_count[b]) as usize;
                 for (&slot, &x) in slot_of_sphere[members.clone()]
                     .iter()
                     .zip(&spheres.pos[members])
                 {
-                    let Some(acc) = load.get(slot as usize) else {
-                        continue;
-                    };
-                    let force = acc.force.vector();
-                    roll += acc.roll.vector();
-                    f += force;
-                    t += (x - pos[b]).cross(force) + acc.torque.vector();
+                    if let Some(acc) = load.get(slot as usize) {
+                        sums.add(acc, x - pos[b]);
+                    }
                 }
-                if let Some(lim) = limiter {
-                    roll = limit_rolling(roll, w[k], quat[b], inertia_kg_m2[b], step_dt, lim);
-                }
-                f += gravity * mass_kg[b] + applied_force[b];
-                t += roll;
+                let body = BodyState {
+                    omega: w[k],
+                    quat: quat[b],
+                    inertia_kg_m2: inertia_kg_m2[b],
+                    mass_kg: mass_kg[b],
+                    applied_force: applied_force[b],
+                };
+                let (f, t) = forcing.total(sums, &body);
                 f_out[k] = f;
                 t_out[k] = t;
                 if dt > 0.0 {
-                    v[k] += f * (h * inv_mass[b]);
-                    l[k] += t * h;
+                    half_kick(&mut v[k], &mut l[k], f, t, inv_mass[b], h);
                     let inv = inv_inertia[b];
                     w[k] = if Bodies::is_isotropic(inv) {
                         l[k] * inv.x
@@ -970,8 +1024,7 @@ fn kick_drift(
     h: f64,
     dt: f64,
 ) {
-    *v += f * (h * inv_mass);
-    *l += t * h;
+    half_kick(v, l, f, t, inv_mass, h);
     *x += *v * dt;
 }
 
@@ -1003,36 +1056,5 @@ fn worse(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
         a
     } else {
         b
-    }
-}
-
-/// No-overshoot limiter (physics.md §5, recommendation 1): no rolling torque below the dead band, and the
-/// component along ω̂ never larger than I_eff |ω| / dt, so one step cannot reverse the spin.
-fn limit_rolling(
-    roll: DVec3,
-    omega: DVec3,
-    quat: glam::DQuat,
-    inertia: DVec3,
-    dt: f64,
-    lim: RollingLimiter,
-) -> DVec3 {
-    let speed = omega.length();
-    if speed < lim.omega_dead_band_rad_s || speed == 0.0 {
-        return DVec3::ZERO;
-    }
-    let unit = omega / speed;
-    let along = roll.dot(unit);
-    if along >= 0.0 {
-        return roll;
-    }
-    let body_unit = quat.inverse() * unit;
-    let i_eff = body_unit.x * body_unit.x * inertia.x
-        + body_unit.y * body_unit.y * inertia.y
-        + body_unit.z * body_unit.z * inertia.z;
-    let max_along = i_eff * speed / dt;
-    if -along > max_along {
-        roll * (max_along / -along)
-    } else {
-        roll
     }
 }

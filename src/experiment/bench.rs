@@ -209,16 +209,12 @@ fn per_sphere_step(d: Duration, sphere_steps: f64) -> f64 {
 pub fn run_bench(setup: &BenchSetup, threads: usize) -> Result<BenchResult, DemError> {
     let mut world = build_bed(setup)?;
     let t0 = Instant::now();
-    for _ in 0..setup.settle_steps + setup.warmup_steps {
-        world.step();
-    }
+    world.run_steps(setup.settle_steps + setup.warmup_steps);
     let settle_wall_s = t0.elapsed().as_secs_f64();
     let before: PhaseTimes = world.times;
     let builds_before = world.neighbor_builds();
     let t1 = Instant::now();
-    for _ in 0..setup.steps {
-        world.step();
-    }
+    world.run_steps(setup.steps);
     let timed = t1.elapsed();
     let n = world.spheres.pos.len() as f64;
     let sphere_steps = n * setup.steps.max(1) as f64;

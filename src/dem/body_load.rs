@@ -1,0 +1,113 @@
+//! A body's force and torque from its spheres' contact loads, and the half kicks of velocity Verlet:
+//! shared by the body phases of `world.rs` and the fused pass of lone spheres, which must give the same
+//! bits as the separate phases.
+
+use glam::{DQuat, DVec3};
+
+use crate::dem::world::{RollingLimiter, SphereLoad};
+
+/// A body's contact loads summed over its spheres, in sphere order: force (N), torque about the body
+/// centre (N·m), rolling torque (N·m).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LoadSums {
+    force: DVec3,
+    torque: DVec3,
+    roll: DVec3,
+}
+
+impl LoadSums {
+    /// Adds one sphere's load; `arm_m` = sphere centre − body centre, so the force adds arm × F to the
+    /// torque about the body centre.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, load: &SphereLoad, arm_m: DVec3) {
+        let force = load.force.vector();
+        self.roll += load.roll.vector();
+        self.force += force;
+        self.torque += arm_m.cross(force) + load.torque.vector();
+    }
+}
+
+/// What turns a body's contact sums into its force and torque; the same for every body of a step.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BodyForcing {
+    /// Gravitational acceleration, m/s².
+    pub(crate) gravity_m_s2: DVec3,
+    /// The optional rolling limiter (physics.md §5).
+    pub(crate) limiter: Option<RollingLimiter>,
+    /// The world's time step, s (the limiter's horizon).
+    pub(crate) dt_s: f64,
+}
+
+/// One body's state as [`BodyForcing::total`] reads it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BodyState {
+    /// ω, rad/s.
+    pub(crate) omega: DVec3,
+    /// Orientation (body to world).
+    pub(crate) quat: DQuat,
+    /// Principal moments of inertia, kg·m².
+    pub(crate) inertia_kg_m2: DVec3,
+    /// Mass, kg.
+    pub(crate) mass_kg: f64,
+    /// Force applied from outside the contacts, N.
+    pub(crate) applied_force: DVec3,
+}
+
+impl BodyForcing {
+    /// Force F = ΣF_contact + m g + F_applied (N) and torque T = ΣT_contact + T_roll (N·m), the rolling
+    /// torque through the limiter when one is set.
+    #[inline(always)]
+    pub(crate) fn total(&self, sums: LoadSums, body: &BodyState) -> (DVec3, DVec3) {
+        let mut roll = sums.roll;
+        if let Some(lim) = self.limiter {
+            roll = limit_rolling(
+                roll,
+                body.omega,
+                body.quat,
+                body.inertia_kg_m2,
+                self.dt_s,
+                lim,
+            );
+        }
+        let force = sums.force + (self.gravity_m_s2 * body.mass_kg + body.applied_force);
+        (force, sums.torque + roll)
+    }
+}
+
+/// Half kick of velocity Verlet over `h` = dt/2: v += F h / m, L += T h (m/s, kg·m²/s).
+#[inline(always)]
+pub(crate) fn half_kick(v: &mut DVec3, l: &mut DVec3, force: DVec3, torque: DVec3, inv_mass: f64, h: f64) {
+    *v += force * (h * inv_mass);
+    *l += torque * h;
+}
+
+/// No-overshoot limiter (physics.md §5, recommendation 1): no rolling torque below the dead band, and the
+/// component along ω̂ never larger than I_eff |ω| / dt, so one step cannot reverse the spin.
+fn limit_rolling(
+    roll: DVec3,
+    omega: DVec3,
+    quat: DQuat,
+    inertia: DVec3,
+    dt: f64,
+    lim: RollingLimiter,
+) -> DVec3 {
+    let speed = omega.length();
+    if speed < lim.omega_dead_band_rad_s || speed == 0.0 {
+        return DVec3::ZERO;
+    }
+    let unit = omega / speed;
+    let along = roll.dot(unit);
+    if along >= 0.0 {
+        return roll;
+    }
+    let body_unit = quat.inverse() * unit;
+    let i_eff = body_unit.x * body_unit.x * inertia.x
+        + body_unit.y * body_unit.y * inertia.y
+        + body_unit.z * body_unit.z * inertia.z;
+    let max_along = i_eff * speed / dt;
+    if -along > max_along {
+        roll * (max_along / -along)
+    } else {
+        roll
+    }
+}
