@@ -137,7 +137,15 @@ fn state_hash(w: &World) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     for id in 0..w.bodies.len() {
         let b = w.body_index(id);
-        for v in [w.bodies.pos[b], w.bodies.vel[b], w.bodies.ang_mom[b]] {
+        let bodies = &w.bodies;
+        for v in [
+            bodies.pos[b],
+            bodies.vel[b],
+            bodies.ang_mom[b],
+            bodies.omega[b],
+            bodies.force[b],
+            bodies.torque[b],
+        ] {
             v.to_array().map(f64::to_bits).hash(&mut h);
         }
         w.bodies.quat[b].to_array().map(f64::to_bits).hash(&mut h);
@@ -213,11 +221,15 @@ fn renumbering_changes_only_the_order_of_sums() {
     }
 }
 
-/// A renumbered world of lone spheres runs its body phase inside the gather; that must give the bits of
-/// the separate phases, with one thread and with two, through rebuilds and wall contacts.
+/// A renumbered world of lone spheres runs its body phase inside the gather, and with `run_steps` the
+/// last step's summation and second half kick too; that must give the bits of the separate phases, with
+/// one thread and with two, through rebuilds and wall contacts.
 #[test]
 fn fused_body_phase_gives_the_same_bits() {
-    let steps = |threads: usize, fused: bool| {
+    const STEPS: u64 = 1500;
+    // `chunk` steps per call: 1 calls `step`, more call `run_steps` (7 does not divide 1500, so the
+    // last call is shorter).
+    let steps = |threads: usize, fused: bool, chunk: u64| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -225,33 +237,47 @@ fn fused_body_phase_gives_the_same_bits() {
         pool.install(|| {
             let mut w = scene(true, false, fused);
             let (mut walls, mut pairs) = (0, 0);
-            for _ in 0..1500 {
-                w.step();
+            while w.steps < STEPS {
+                let n = chunk.min(STEPS - w.steps);
+                if chunk == 1 {
+                    w.step();
+                } else {
+                    w.run_steps(n);
+                }
                 walls = walls.max(w.last_wall_contacts);
                 pairs = pairs.max(w.last_pair_contacts);
             }
             (w, walls, pairs)
         })
     };
-    let (separate, walls, pairs) = steps(1, false);
+    let (separate, walls, pairs) = steps(1, false, 1);
     assert!(
         walls > 20 && pairs > 20,
         "at most {walls} wall and {pairs} pair contacts: nothing tested"
     );
     assert!(separate.neighbor_builds() > 5, "too few rebuilds");
     assert!(separate.times.integrate > std::time::Duration::ZERO);
-    for threads in [1, 2] {
-        let (fused, _, _) = steps(threads, true);
+    assert_eq!(separate.kicks_folded(), 0);
+    for (threads, chunk) in [(1, 1), (2, 1), (1, 7), (2, 7)] {
+        let (fused, _, _) = steps(threads, true, chunk);
         assert_eq!(
             fused.times.integrate,
             std::time::Duration::ZERO,
             "the fused world ran the separate body phase"
         );
+        // Every step of a run_steps call but its last leaves its kick to the next (a rebuild in a
+        // step comes before its pairs, so the layout at its end stands for the next step).
+        let calls = STEPS.div_ceil(chunk);
+        assert_eq!(
+            fused.kicks_folded(),
+            STEPS - calls,
+            "{calls} calls of {chunk} steps"
+        );
         assert_eq!(fused.neighbor_builds(), separate.neighbor_builds());
         assert_eq!(
             state_hash(&fused),
             state_hash(&separate),
-            "{threads} threads"
+            "{threads} threads, {chunk} steps per call"
         );
     }
 }

@@ -76,7 +76,14 @@ impl BodyForcing {
 
 /// Half kick of velocity Verlet over `h` = dt/2: v += F h / m, L += T h (m/s, kg·m²/s).
 #[inline(always)]
-pub(crate) fn half_kick(v: &mut DVec3, l: &mut DVec3, force: DVec3, torque: DVec3, inv_mass: f64, h: f64) {
+pub(crate) fn half_kick(
+    v: &mut DVec3,
+    l: &mut DVec3,
+    force: DVec3,
+    torque: DVec3,
+    inv_mass: f64,
+    h: f64,
+) {
     *v += force * (h * inv_mass);
     *l += torque * h;
 }

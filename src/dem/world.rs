@@ -227,6 +227,8 @@ pub struct World {
     /// renumbering makes of a world of spheres): the step then runs the body phase inside the gather
     /// ([`World::integrate_and_gather`]).
     lone_spheres_in_slot_order: bool,
+    /// Steps whose summation and second half kick ran inside the next step's fused pass.
+    kicks_folded: u64,
     /// ω/|ω| per body, set with ω in the first phase.
     omega_unit: Vec<DVec3>,
     /// World-frame inverse inertia tensor per body, set with the orientation in the first phase.
@@ -279,6 +281,7 @@ impl World {
             load: Vec::new(),
             wall_history_next: Vec::new(),
             lone_spheres_in_slot_order: false,
+            kicks_folded: 0,
             omega_unit: Vec::new(),
             inv_inertia_world: Vec::new(),
             include: Vec::new(),
@@ -325,6 +328,12 @@ impl World {
     /// Number of neighbour-list builds so far.
     pub fn neighbor_builds(&self) -> u64 {
         self.neighbors.builds
+    }
+
+    /// Steps so far whose summation and second half kick ran inside the next step's fused pass
+    /// ([`World::run_steps`]).
+    pub fn kicks_folded(&self) -> u64 {
+        self.kicks_folded
     }
 
     /// The candidate pairs of the Verlet list as sphere indices (smaller first).
@@ -520,6 +529,7 @@ impl World {
         let (mut gathered, mut moved) = (None, false);
         if self.lone_spheres_in_slot_order && !self.dirty {
             let (contacts, m) = self.integrate_and_gather(&team, dt, pending);
+            self.kicks_folded += pending as u64;
             self.times.walls += t0.elapsed();
             (gathered, moved) = (Some(contacts), m);
         } else {
@@ -789,13 +799,15 @@ impl World {
                 // checks (each was a compare with a length spilled to the stack).
                 let n = x.len();
                 let (v, l, w, wu) = (&mut v[..n], &mut l[..n], &mut w[..n], &mut wu[..n]);
-                let (sx, sv, kin, balls) = (&mut sx[..n], &mut sv[..n], &mut kin[..n], &mut balls[..n]);
+                let (sx, sv, kin, balls) =
+                    (&mut sx[..n], &mut sv[..n], &mut kin[..n], &mut balls[..n]);
                 let load = &mut load[..n];
                 let shared = a0..a0 + n;
                 let (force, torque) = (&force[shared.clone()], &torque[shared.clone()]);
                 let (quat, inertia_kg_m2) = (&quat[shared.clone()], &inertia_kg_m2[shared.clone()]);
                 let applied_force = &applied_force[shared.clone()];
-                let (inv_mass, inv_inertia) = (&inv_mass[shared.clone()], &inv_inertia[shared.clone()]);
+                let (inv_mass, inv_inertia) =
+                    (&inv_mass[shared.clone()], &inv_inertia[shared.clone()]);
                 let (radius_m, mass_kg) = (&radius_m[shared.clone()], &mass_kg[shared.clone()]);
                 let (material, pos_at_build) = (&material[shared.clone()], &pos_at_build[shared]);
                 for k in 0..n {
