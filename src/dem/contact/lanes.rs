@@ -23,6 +23,8 @@ pub trait Real:
 {
     /// One truth value per lane.
     type Mask: Copy;
+    /// One lane only, so a mask is all set or none ([`choose`] then never needs both branches).
+    const SCALAR: bool;
     /// The same value in every lane.
     fn splat(x: f64) -> Self;
     /// Square root.
@@ -45,6 +47,7 @@ pub trait Real:
 
 impl Real for f64 {
     type Mask = bool;
+    const SCALAR: bool = true;
     #[inline(always)]
     fn splat(x: f64) -> Self {
         x
@@ -85,6 +88,7 @@ impl Real for f64 {
 
 impl Real for Batch {
     type Mask = Batch;
+    const SCALAR: bool = false;
     #[inline(always)]
     fn splat(x: f64) -> Self {
         f64x4::splat(x)
@@ -132,6 +136,12 @@ pub fn choose<T: Real, R: Select<T>>(
     yes: impl FnOnce() -> R,
     no: impl FnOnce() -> R,
 ) -> R {
+    if T::SCALAR {
+        // One call of each branch. With the lane-wise case below left in (unreachable for one lane,
+        // but only once the compiler has worked that out), `no` had two calls, and a build of
+        // 2026-12-15 kept the rolling stage's branches out of line in the wall stage.
+        return if T::all(mask) { yes() } else { no() };
+    }
     if T::all(mask) {
         yes()
     } else if T::none(mask) {
