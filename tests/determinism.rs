@@ -281,3 +281,43 @@ fn fused_body_phase_gives_the_same_bits() {
         );
     }
 }
+
+/// A world of clumps folds the summation and second half kick of one step into the next step's body
+/// phase within `run_steps`; that must give the bits of `step`, with one thread and with two.
+#[test]
+fn run_steps_gives_the_bits_of_step_for_clumps() {
+    const STEPS: u64 = 1200;
+    let steps = |threads: usize, chunk: u64| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut w = scene(true, true, true);
+            let mut contacts = 0;
+            while w.steps < STEPS {
+                if chunk == 1 {
+                    w.step();
+                } else {
+                    w.run_steps(chunk.min(STEPS - w.steps));
+                }
+                contacts = contacts.max(w.last_pair_contacts.min(w.last_wall_contacts));
+            }
+            (w, contacts)
+        })
+    };
+    let (stepped, contacts) = steps(1, 1);
+    assert!(contacts > 10, "at most {contacts} contacts: nothing tested");
+    assert!(stepped.neighbor_builds() > 5, "too few rebuilds");
+    assert_eq!(stepped.kicks_folded(), 0);
+    for threads in [1, 2] {
+        let (run, _) = steps(threads, 7);
+        assert!(
+            run.times.integrate > std::time::Duration::ZERO,
+            "the clumps took the fused pass"
+        );
+        assert_eq!(run.kicks_folded(), STEPS - STEPS.div_ceil(7));
+        assert_eq!(run.neighbor_builds(), stepped.neighbor_builds());
+        assert_eq!(state_hash(&run), state_hash(&stepped), "{threads} threads");
+    }
+}

@@ -506,7 +506,7 @@ impl World {
         // The fused pass runs whenever the last step's layout stands; run_steps lets nothing change it
         // between steps, but a pending kick must not outlive a layout change either way.
         let mut pending = pending;
-        if pending && (self.dirty || !self.lone_spheres_in_slot_order) {
+        if pending && self.dirty {
             let t = Instant::now();
             self.accumulate_and_kick(&team, self.config.dt_s);
             self.times.accumulate += t.elapsed();
@@ -535,8 +535,8 @@ impl World {
             self.times.walls += t0.elapsed();
             (gathered, moved) = (Some(contacts), m);
         } else {
-            debug_assert!(!pending, "a pending kick without the fused pass");
-            self.kick_drift_place(&team, dt);
+            self.kick_drift_place(&team, dt, pending);
+            self.kicks_folded += pending as u64;
             self.times.integrate += t0.elapsed();
         }
         self.apply_kill_plane();
@@ -548,7 +548,7 @@ impl World {
             gathered = None;
         }
         self.compute_contacts(&team, gathered);
-        let deferred = defer && self.lone_spheres_in_slot_order && !self.dirty;
+        let deferred = defer && !self.dirty;
         if !deferred {
             let t3 = Instant::now();
             self.accumulate_and_kick(&team, dt);
@@ -569,9 +569,11 @@ impl World {
     }
 
     /// First half kick of v and L, drift of x, rotation of q, and the sphere elements placed (per body).
-    fn kick_drift_place(&mut self, team: &Team, dt: f64) {
+    fn kick_drift_place(&mut self, team: &Team, dt: f64, pending_kick: bool) {
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
+        let forcing = self.forcing();
+        let (load, slot_of_sphere) = (&self.load, &self.neighbors.slot_of_sphere);
         let scheme = self.config.rotation;
         let (ranges, sphere_ranges) = (&self.shares.bodies, &self.shares.spheres);
         let Bodies {
@@ -580,11 +582,13 @@ impl World {
             vel,
             ang_mom,
             omega,
+            mass_kg,
             inv_mass,
             inertia_kg_m2,
             inv_inertia,
             force,
             torque,
+            applied_force,
             active,
             sphere_count,
             first_sphere,
@@ -619,14 +623,32 @@ impl World {
                 if !active[b] {
                     continue;
                 }
-                kick_drift(
-                    (&mut x[k], &mut v[k], &mut l[k]),
-                    force[b],
-                    torque[b],
-                    inv_mass[b],
-                    h,
-                    dt,
-                );
+                let first = first_sphere[b] as usize;
+                let spheres = first..first + sphere_count[b] as usize;
+                // The last step's summation and second half kick, as `accumulate_and_kick` does them
+                // (its spheres still where the last step placed them); its ω would be overwritten below
+                // unread, so it is not formed.
+                let (f, t) = if pending_kick {
+                    let mut sums = LoadSums::default();
+                    for s in spheres.clone() {
+                        if let Some(acc) = load.get(slot_of_sphere[s] as usize) {
+                            sums.add(acc, sx[s - s0] - x[k]);
+                        }
+                    }
+                    let body = BodyState {
+                        omega: w[k],
+                        quat: q[k],
+                        inertia_kg_m2: inertia_kg_m2[b],
+                        mass_kg: mass_kg[b],
+                        applied_force: applied_force[b],
+                    };
+                    let (f, t) = forcing.total(sums, &body);
+                    half_kick(&mut v[k], &mut l[k], f, t, inv_mass[b], h);
+                    (f, t)
+                } else {
+                    (force[b], torque[b])
+                };
+                kick_drift((&mut x[k], &mut v[k], &mut l[k]), f, t, inv_mass[b], h, dt);
                 let inv = inv_inertia[b];
                 let clump = sphere_count[b] > 1;
                 let inertia = (inertia_kg_m2[b], inv);
@@ -652,8 +674,6 @@ impl World {
                     rotation = Some(a);
                 }
                 wu[k] = unit_or_zero(w[k]);
-                let first = first_sphere[b] as usize;
-                let spheres = first..first + sphere_count[b] as usize;
                 if let Some(a) = rotation {
                     for s in spheres {
                         let arm = a * offset[s];
