@@ -105,6 +105,32 @@ impl Default for WorldConfig {
     }
 }
 
+/// When [`World::run_steps_until`] stops early: after a step whose contact statistics a caller checks
+/// step by step. The default never stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopWhen {
+    /// After a step whose worst pair overlap, as a fraction of the smaller radius, is above this.
+    pub overlap_fraction_above: f64,
+    /// After a step in which the kill plane removed a body.
+    pub body_removed: bool,
+}
+
+impl Default for StopWhen {
+    fn default() -> Self {
+        Self {
+            overlap_fraction_above: f64::INFINITY,
+            body_removed: false,
+        }
+    }
+}
+
+impl StopWhen {
+    fn met(&self, world: &World, removed_before: usize) -> bool {
+        world.worst_pair_overlap.0 > self.overlap_fraction_above
+            || (self.body_removed && world.removed_bodies > removed_before)
+    }
+}
+
 /// Contact loads summed onto one sphere (slot order), in rows (fourth value zero) so that the pair kernel
 /// adds a lane's result with one vector operation per quantity: force, tangential torque about the sphere
 /// centre, rolling torque on its body.
@@ -484,27 +510,47 @@ impl World {
 
     /// Advances the world by one time step.
     pub fn step(&mut self) {
-        self.advance(false, false);
+        self.advance(false, false, |_| false);
     }
 
     /// `n` steps, leaving the world bit for bit as `n` calls of [`World::step`] would. Between two of
-    /// them, a world of lone spheres in slot order runs the summation and second half kick of one step
-    /// inside the first pass of the next ([`World::integrate_and_gather`]): one pass over the spheres
-    /// less per step. The state in between is never visible, since the last step finishes its own.
+    /// them, the summation and second half kick of one step run inside the first pass of the next (the
+    /// body phase, or the fused pass of lone spheres): one pass over the bodies and one team phase less
+    /// per step. The state in between is never visible, since the call returns only after a step that
+    /// finished its own.
     pub fn run_steps(&mut self, n: u64) {
+        self.run_steps_until(n, &StopWhen::default());
+    }
+
+    /// [`World::run_steps`], stopping early after the first step that meets `stop`; returns the steps
+    /// taken. What a caller would check after every step of its own loop.
+    pub fn run_steps_until(&mut self, n: u64, stop: &StopWhen) -> u64 {
         let mut pending = false;
         for i in 0..n {
-            pending = self.advance(pending, i + 1 < n);
+            let removed_before = self.removed_bodies;
+            let (deferred, stopped) =
+                self.advance(pending, i + 1 < n, |w| stop.met(w, removed_before));
+            if stopped {
+                return i + 1;
+            }
+            pending = deferred;
         }
+        n
     }
 
     /// One step. `pending`: the last step left its summation and second half kick to this one. `defer`:
-    /// this step may leave its own to the next, which it does (and says so) when the next will run the
-    /// fused pass.
-    fn advance(&mut self, pending: bool, defer: bool) -> bool {
+    /// this step may leave its own to the next, which it does unless `stop` (asked once this step's
+    /// contacts are known) says the caller wants the finished state now. Returns (left to the next,
+    /// stopped).
+    fn advance(
+        &mut self,
+        pending: bool,
+        defer: bool,
+        stop: impl Fn(&World) -> bool,
+    ) -> (bool, bool) {
         let team = self.team();
-        // The fused pass runs whenever the last step's layout stands; run_steps lets nothing change it
-        // between steps, but a pending kick must not outlive a layout change either way.
+        // run_steps lets nothing change the layout between steps, but a pending kick must not outlive
+        // a layout change either way: it reads the loads by the last step's slots.
         let mut pending = pending;
         if pending && self.dirty {
             let t = Instant::now();
@@ -548,7 +594,8 @@ impl World {
             gathered = None;
         }
         self.compute_contacts(&team, gathered);
-        let deferred = defer && !self.dirty;
+        let stopped = defer && stop(self);
+        let deferred = defer && !stopped && !self.dirty;
         if !deferred {
             let t3 = Instant::now();
             self.accumulate_and_kick(&team, dt);
@@ -556,7 +603,7 @@ impl World {
         }
         self.time_s += dt;
         self.steps += 1;
-        deferred
+        (deferred, stopped)
     }
 
     /// What turns contact sums into body forces this step.

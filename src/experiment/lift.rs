@@ -21,6 +21,7 @@ use super::preset::{LoadedPreset, TemplateFile};
 use super::recording::{Frame, Header, RecordingError, RecordingWriter, recorded_template};
 use crate::dem::timestep::rayleigh_time_step_s;
 use crate::dem::walls::{Wall, WallShape};
+use crate::dem::world::StopWhen;
 use crate::dem::{BodySpec, DemError, MassProperties, PairTable, World, WorldConfig};
 use crate::rng::SeededRng;
 
@@ -379,7 +380,16 @@ fn simulate(
         }
 
         let removed_before = world.removed_bodies;
-        world.step();
+        // Up to the next step after which this loop acts, stopping early where it checks every step;
+        // run_steps folds each step's last phase into the next step's first (bit-identical to stepping).
+        let steps = steps_to_next_event(world, phase == Phase::Fill, next_insert, next_frame);
+        world.run_steps_until(
+            steps,
+            &StopWhen {
+                overlap_fraction_above: p.numerics.max_overlap_fraction,
+                body_removed: true,
+            },
+        );
         if world.removed_bodies > removed_before {
             tunnelled(
                 world,
@@ -502,6 +512,21 @@ fn simulate(
             next_frame += p.numerics.record_interval_s;
         }
     }
+}
+
+/// Steps until the run loop must look at the world again: the next health check (every
+/// [`CHECK_EVERY`] steps), and the first step after which the next frame or, while filling, the next
+/// insertion is due. The world's clock is advanced here as the world advances it, so the count is exact.
+fn steps_to_next_event(world: &World, filling: bool, next_insert_s: f64, next_frame_s: f64) -> u64 {
+    let to_check = CHECK_EVERY - world.steps % CHECK_EVERY;
+    let mut t = world.time_s;
+    for k in 1..to_check {
+        t += world.config.dt_s;
+        if t >= next_frame_s || (filling && t >= next_insert_s) {
+            return k;
+        }
+    }
+    to_check
 }
 
 /// A clump removed below the plate while its centre is well inside the plate's outline went through the
