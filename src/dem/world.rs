@@ -699,27 +699,35 @@ impl World {
                 let inv = inv_inertia[b];
                 let clump = sphere_count[b] > 1;
                 let inertia = (inertia_kg_m2[b], inv);
-                // The rotation matrix A of a clump's new orientation, built once: it places all the
-                // clump's spheres (cheaper than a quaternion rotation per sphere) and gives I_world⁻¹.
-                let mut rotation = None;
                 if Bodies::is_isotropic(inv) {
                     // Isotropic: ω = L/I needs no orientation, and a lone sphere's orientation is
                     // invisible, so only clumps carry theirs along.
                     w[k] = l[k] * inv.x;
                     if clump {
                         q[k] = rotate_body(scheme, q[k], l[k], w[k], inertia, dt);
-                        rotation = Some(DMat3::from_quat(q[k]));
                     }
                 } else {
                     // ω = I_world⁻¹ L with I_world⁻¹ = A diag(1/I) Aᵀ built once per orientation: one
                     // matrix serves the start of this rotation, its end and the second kick.
                     let w_start = iw[k] * l[k];
                     q[k] = rotate_body(scheme, q[k], l[k], w_start, inertia, dt);
-                    let a = DMat3::from_quat(q[k]);
-                    iw[k] = inverse_inertia_in_world(a, inv);
+                    iw[k] = inverse_inertia_in_world(DMat3::from_quat(q[k]), inv);
                     w[k] = iw[k] * l[k];
-                    rotation = Some(a);
                 }
+            }
+            // Placing the spheres in a second pass lets the rotations of neighbouring bodies, each a
+            // chain of dependent square roots and divisions, overlap in the first.
+            for k in 0..x.len() {
+                let b = b0 + k;
+                if !active[b] {
+                    continue;
+                }
+                let first = first_sphere[b] as usize;
+                let spheres = first..first + sphere_count[b] as usize;
+                // The rotation matrix A of a clump's new orientation: it places all the clump's
+                // spheres (cheaper than a quaternion rotation per sphere).
+                let rotation = (sphere_count[b] > 1 || !Bodies::is_isotropic(inv_inertia[b]))
+                    .then(|| DMat3::from_quat(q[k]));
                 wu[k] = unit_or_zero(w[k]);
                 if let Some(a) = rotation {
                     for s in spheres {
