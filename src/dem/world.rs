@@ -15,8 +15,9 @@
 //!
 //! A world of lone spheres kept in slot order runs 1 and 3 as one pass over the slots
 //! ([`World::integrate_and_gather`]), and rebuilds after it when the pass found a sphere past the skin.
-//! Within [`World::run_steps`] that pass also runs the last step's 5, which then takes no pass of its
-//! own (`body_load.rs` holds what both copies of 5 share, so they give the same bits).
+//! Within [`World::run_steps`] the first pass of a step (1, or 1 and 3) also runs the last step's 5,
+//! which then takes no pass of its own (`body_load.rs` holds what the copies of 5 share, so they give
+//! the same bits).
 //!
 //! No two workers write the same element, and every sum runs in an order fixed by the geometry, so the
 //! result is bit-identical with any number of threads.
