@@ -894,7 +894,7 @@ impl World {
                     // ω = L/I would be overwritten below unread, so it is not formed.
                     let (f, t) = if pending_kick {
                         let mut sums = LoadSums::default();
-                        sums.add(&load[k], x[k] - x[k]);
+                        sums.add(&load[k], sx[k] - x[k]);
                         let body = BodyState {
                             omega: w[k],
                             quat: quat[k],
