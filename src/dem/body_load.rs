@@ -74,6 +74,25 @@ impl BodyForcing {
     }
 }
 
+impl BodyForcing {
+    /// The summation and second half kick of a step that left them to the next step's first pass
+    /// (`World::run_steps`): [`BodyForcing::total`], then [`half_kick`] of `v` and `l`; returns (F, T)
+    /// for that pass's first half kick.
+    #[inline(always)]
+    pub(crate) fn total_and_kick(
+        &self,
+        sums: LoadSums,
+        body: &BodyState,
+        (v, l): (&mut DVec3, &mut DVec3),
+        inv_mass: f64,
+        h: f64,
+    ) -> (DVec3, DVec3) {
+        let (force, torque) = self.total(sums, body);
+        half_kick(v, l, force, torque, inv_mass, h);
+        (force, torque)
+    }
+}
+
 /// Half kick of velocity Verlet over `h` = dt/2: v += F h / m, L += T h (m/s, kg·m²/s).
 #[inline(always)]
 pub(crate) fn half_kick(

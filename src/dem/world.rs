@@ -690,9 +690,7 @@ impl World {
                         mass_kg: mass_kg[b],
                         applied_force: applied_force[b],
                     };
-                    let (f, t) = forcing.total(sums, &body);
-                    half_kick(&mut v[k], &mut l[k], f, t, inv_mass[b], h);
-                    (f, t)
+                    forcing.total_and_kick(sums, &body, (&mut v[k], &mut l[k]), inv_mass[b], h)
                 } else {
                     (force[b], torque[b])
                 };
@@ -902,9 +900,7 @@ impl World {
                             mass_kg: mass_kg[k],
                             applied_force: applied_force[k],
                         };
-                        let (f, t) = forcing.total(sums, &body);
-                        half_kick(&mut v[k], &mut l[k], f, t, inv_mass[k], h);
-                        (f, t)
+                        forcing.total_and_kick(sums, &body, (&mut v[k], &mut l[k]), inv_mass[k], h)
                     } else {
                         (force[k], torque[k])
                     };
