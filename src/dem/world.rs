@@ -145,22 +145,24 @@ pub(crate) struct SphereLoad {
 /// Wall-clock time spent in each phase since the world was made.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct PhaseTimes {
-    /// Kick, drift, rotation and sphere placement.
+    /// Kick, drift, rotation and sphere placement (within `World::run_steps`, with the last step's
+    /// summation and second kick).
     pub integrate: Duration,
     /// Rebuild checks and rebuilds.
     pub neighbor: Duration,
     /// Sphere–sphere contacts.
     pub pairs: Duration,
-    /// Gathering sphere states in slot order and sphere–wall contacts.
+    /// Gathering sphere states in slot order and sphere–wall contacts (for lone spheres in slot order,
+    /// with the body phase, and within `World::run_steps` the last step's summation too).
     pub walls: Duration,
-    /// Summation onto bodies and the second kick.
+    /// Summation onto bodies and the second kick, where a step runs them in a phase of their own.
     pub accumulate: Duration,
 }
 
 /// One number per step phase (seconds, or ns per sphere-step), as the CLI's JSON reports them.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct PerPhase {
-    /// Kick, drift, rotation and sphere placement.
+    /// Kick, drift, rotation and sphere placement (as [`PhaseTimes`] counts them).
     pub integrate: f64,
     /// Rebuild checks and rebuilds.
     pub neighbor: f64,
@@ -256,7 +258,7 @@ pub struct World {
     /// renumbering makes of a world of spheres): the step then runs the body phase inside the gather
     /// ([`World::integrate_and_gather`]).
     lone_spheres_in_slot_order: bool,
-    /// Steps whose summation and second half kick ran inside the next step's fused pass.
+    /// Steps whose summation and second half kick ran inside the next step's first pass.
     kicks_folded: u64,
     /// ω/|ω| per body, set with ω in the first phase.
     omega_unit: Vec<DVec3>,
@@ -359,7 +361,7 @@ impl World {
         self.neighbors.builds
     }
 
-    /// Steps so far whose summation and second half kick ran inside the next step's fused pass
+    /// Steps so far whose summation and second half kick ran inside the next step's first pass
     /// ([`World::run_steps`]).
     pub fn kicks_folded(&self) -> u64 {
         self.kicks_folded
