@@ -32,7 +32,7 @@ use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
 use crate::dem::body_load::{BodyForcing, BodyState, LoadSums, half_kick};
 use crate::dem::contact::lanes::Row;
 use crate::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, ContactSide, SideRows, unit_or_zero,
+    Coefficients, ContactHistory, ContactModel, ContactSide, SideRows, spheres_touch, unit_or_zero,
 };
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::PairTable;
@@ -131,6 +131,10 @@ impl StopWhen {
             || (self.body_removed && world.removed_bodies > removed_before)
     }
 }
+
+/// A touching pair's weight in the pair phase's shares, in units of a candidate pair apart: the touch
+/// test is about 2 ns per pair, a contact through the stages about 20 (one thread, this VM).
+const TOUCHING_PAIR_WEIGHT: u64 = 9;
 
 /// Contact loads summed onto one sphere (slot order), in rows (fourth value zero) so that the pair kernel
 /// adds a lane's result with one vector operation per quantity: force, tangential torque about the sphere
@@ -486,6 +490,25 @@ impl World {
             .iter()
             .map(|&(a, b)| (nl.wall_row_start[a] as usize, nl.wall_row_start[b] as usize))
             .collect();
+        // Pairs touching now, which cost the pair kernel far more than pairs apart: a bed pressed into
+        // more contacts at its bottom than at its top would otherwise give one worker most of the work
+        // (measured: 28-56 % more pair-phase time on one of two workers). Only the shares depend on it,
+        // never a result.
+        let spheres = &self.spheres;
+        let ball = |a: u32| {
+            let s = nl.sphere_of_slot[a as usize] as usize;
+            let x = spheres.pos[s];
+            [x.x, x.y, x.z, spheres.radius_m[s]]
+        };
+        let touching = |p0: usize, p1: usize| -> u64 {
+            if size == 1 {
+                return 0;
+            }
+            nl.pairs[p0..p1]
+                .iter()
+                .filter(|&&[a, b]| spheres_touch(ball(a), ball(b)))
+                .count() as u64
+        };
         let m = nl.slots();
         let n_blocks = nl.blocks.len().saturating_sub(1);
         let bound = |k: usize| nl.blocks.get(k).map_or(m, |&b| b as usize);
@@ -504,9 +527,12 @@ impl World {
                 .iter()
                 .map(|&k| (bound(k), bound(k + 2).min(m)))
                 .collect();
-            let pairs = &phase.pairs;
-            phase.workers =
-                balanced_ranges(pairs.len(), size, |k| 1 + (pairs[k].1 - pairs[k].0) as u64);
+            let weights: Vec<u64> = phase
+                .pairs
+                .iter()
+                .map(|&(p0, p1)| 1 + (p1 - p0) as u64 + TOUCHING_PAIR_WEIGHT * touching(p0, p1))
+                .collect();
+            phase.workers = balanced_ranges(weights.len(), size, |k| weights[k]);
         }
         sh.team_size = size;
     }
