@@ -807,9 +807,15 @@ impl World {
         let results = team.map_parts(parts, |(a0, c0, kin, balls, load, next)| {
             let mut contacts = 0usize;
             let mut moved = false;
-            for k in 0..kin.len() {
+            // Cut to the share's length up front, as in `integrate_and_gather`: no bounds checks on
+            // the slot-indexed arrays in the loop.
+            let n = kin.len();
+            let (balls, load) = (&mut balls[..n], &mut load[..n]);
+            let sphere_of_slot = &sphere_of_slot[a0..a0 + n];
+            let pos_at_build = &pos_at_build[a0..a0 + n];
+            for k in 0..n {
                 let a = a0 + k;
-                let s = sphere_of_slot[a] as usize;
+                let s = sphere_of_slot[k] as usize;
                 let b = spheres.body[s] as usize;
                 let x = spheres.pos[s];
                 let side = ContactSide {
@@ -823,7 +829,7 @@ impl World {
                 };
                 let material = spheres.material[s] as usize;
                 write_slot(&mut kin[k], &mut balls[k], &side, material);
-                moved |= (x - pos_at_build[a]).length_squared() > limit_sq;
+                moved |= (x - pos_at_build[k]).length_squared() > limit_sq;
                 contacts += stage.slot_load(a, &side, material, (next, c0), &mut load[k]);
             }
             (contacts, moved)
