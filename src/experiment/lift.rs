@@ -407,7 +407,7 @@ fn simulate(
             .map_err(|e| RunError::Failed(e.to_string()))?;
         }
 
-        if world.steps % CHECK_EVERY == 0 {
+        if world.steps.is_multiple_of(CHECK_EVERY) {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 return Err(RunError::Cancelled);
             }
