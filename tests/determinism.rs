@@ -4,6 +4,7 @@
 
 use glam::{DQuat, DVec3};
 use repose::dem::walls::{Wall, WallShape};
+use repose::dem::world::StopWhen;
 use repose::dem::{
     BodySpec, ClumpTemplate, Interaction, Material, PairTable, TemplateSphere, World, WorldConfig,
 };
@@ -221,36 +222,44 @@ fn renumbering_changes_only_the_order_of_sums() {
     }
 }
 
+/// Runs the renumbered `scene(true, clumps, fused)` for `total` steps on `threads` threads, `chunk`
+/// steps per call: 1 calls `step`, more call `run_steps` (the last call shorter when `chunk` does not
+/// divide `total`). Returns the world and, per call, the wall and pair contacts of its last step.
+fn run_scene(
+    threads: usize,
+    clumps: bool,
+    fused: bool,
+    chunk: u64,
+    total: u64,
+) -> (World, Vec<(usize, usize)>) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut w = scene(true, clumps, fused);
+        let mut contacts = Vec::new();
+        while w.steps < total {
+            if chunk == 1 {
+                w.step();
+            } else {
+                w.run_steps(chunk.min(total - w.steps));
+            }
+            contacts.push((w.last_wall_contacts, w.last_pair_contacts));
+        }
+        (w, contacts)
+    })
+}
+
 /// A renumbered world of lone spheres runs its body phase inside the gather, and with `run_steps` the
 /// last step's summation and second half kick too; that must give the bits of the separate phases, with
 /// one thread and with two, through rebuilds and wall contacts.
 #[test]
 fn fused_body_phase_gives_the_same_bits() {
     const STEPS: u64 = 1500;
-    // `chunk` steps per call: 1 calls `step`, more call `run_steps` (7 does not divide 1500, so the
-    // last call is shorter).
-    let steps = |threads: usize, fused: bool, chunk: u64| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let mut w = scene(true, false, fused);
-            let (mut walls, mut pairs) = (0, 0);
-            while w.steps < STEPS {
-                let n = chunk.min(STEPS - w.steps);
-                if chunk == 1 {
-                    w.step();
-                } else {
-                    w.run_steps(n);
-                }
-                walls = walls.max(w.last_wall_contacts);
-                pairs = pairs.max(w.last_pair_contacts);
-            }
-            (w, walls, pairs)
-        })
-    };
-    let (separate, walls, pairs) = steps(1, false, 1);
+    let (separate, contacts) = run_scene(1, false, false, 1, STEPS);
+    let walls = contacts.iter().map(|c| c.0).max().unwrap_or(0);
+    let pairs = contacts.iter().map(|c| c.1).max().unwrap_or(0);
     assert!(
         walls > 20 && pairs > 20,
         "at most {walls} wall and {pairs} pair contacts: nothing tested"
@@ -258,8 +267,9 @@ fn fused_body_phase_gives_the_same_bits() {
     assert!(separate.neighbor_builds() > 5, "too few rebuilds");
     assert!(separate.times.integrate > std::time::Duration::ZERO);
     assert_eq!(separate.kicks_folded(), 0);
+    // 7 steps per call does not divide 1500, so the last call is shorter.
     for (threads, chunk) in [(1, 1), (2, 1), (1, 7), (2, 7)] {
-        let (fused, _, _) = steps(threads, true, chunk);
+        let (fused, _) = run_scene(threads, false, true, chunk, STEPS);
         assert_eq!(
             fused.times.integrate,
             std::time::Duration::ZERO,
@@ -287,31 +297,13 @@ fn fused_body_phase_gives_the_same_bits() {
 #[test]
 fn run_steps_gives_the_bits_of_step_for_clumps() {
     const STEPS: u64 = 1200;
-    let steps = |threads: usize, chunk: u64| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let mut w = scene(true, true, true);
-            let mut contacts = 0;
-            while w.steps < STEPS {
-                if chunk == 1 {
-                    w.step();
-                } else {
-                    w.run_steps(chunk.min(STEPS - w.steps));
-                }
-                contacts = contacts.max(w.last_pair_contacts.min(w.last_wall_contacts));
-            }
-            (w, contacts)
-        })
-    };
-    let (stepped, contacts) = steps(1, 1);
+    let (stepped, per_step) = run_scene(1, true, true, 1, STEPS);
+    let contacts = per_step.iter().map(|&(w, p)| w.min(p)).max().unwrap_or(0);
     assert!(contacts > 10, "at most {contacts} contacts: nothing tested");
     assert!(stepped.neighbor_builds() > 5, "too few rebuilds");
     assert_eq!(stepped.kicks_folded(), 0);
     for threads in [1, 2] {
-        let (run, _) = steps(threads, 7);
+        let (run, _) = run_scene(threads, true, true, 7, STEPS);
         assert!(
             run.times.integrate > std::time::Duration::ZERO,
             "the clumps took the fused pass"
@@ -320,4 +312,34 @@ fn run_steps_gives_the_bits_of_step_for_clumps() {
         assert_eq!(run.neighbor_builds(), stepped.neighbor_builds());
         assert_eq!(state_hash(&run), state_hash(&stepped), "{threads} threads");
     }
+}
+
+/// `run_steps_until` stops after the first step that meets its condition, in the state stepping one
+/// at a time reaches at that step.
+#[test]
+fn run_steps_until_stops_where_stepping_would() {
+    // The worst overlap of each of the first 800 steps; stop above 99.9 % of the largest, which some
+    // step of the falling and landing bodies reaches first.
+    let mut probe = scene(true, true, true);
+    let worst: Vec<f64> = (0..800)
+        .map(|_| {
+            probe.step();
+            probe.worst_pair_overlap.0
+        })
+        .collect();
+    let threshold = 0.999 * worst.iter().copied().fold(0.0, f64::max);
+    let expected = 1 + worst.iter().position(|&o| o > threshold).unwrap() as u64;
+    assert!(expected > 10, "stops at step {expected}: nothing tested");
+    let mut stepped = scene(true, true, true);
+    for _ in 0..expected {
+        stepped.step();
+    }
+    let mut run = scene(true, true, true);
+    let stop = StopWhen {
+        overlap_fraction_above: threshold,
+        body_removed: false,
+    };
+    assert_eq!(run.run_steps_until(5000, &stop), expected);
+    assert!(run.kicks_folded() > 0);
+    assert_eq!(state_hash(&run), state_hash(&stepped));
 }

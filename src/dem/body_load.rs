@@ -16,6 +16,25 @@ pub(crate) struct LoadSums {
 }
 
 impl LoadSums {
+    /// A body's sums over its spheres, in sphere order: `slots` are its spheres' slots (an index past
+    /// `load`, as for a sphere left out of the layout, adds nothing), `sphere_pos_m` their centres, and
+    /// `body_pos_m` the body's centre.
+    #[inline(always)]
+    pub(crate) fn of_body(
+        load: &[SphereLoad],
+        slots: &[u32],
+        sphere_pos_m: &[DVec3],
+        body_pos_m: DVec3,
+    ) -> Self {
+        let mut sums = Self::default();
+        for (&slot, &x) in slots.iter().zip(sphere_pos_m) {
+            if let Some(acc) = load.get(slot as usize) {
+                sums.add(acc, x - body_pos_m);
+            }
+        }
+        sums
+    }
+
     /// Adds one sphere's load; `arm_m` = sphere centre − body centre, so the force adds arm × F to the
     /// torque about the body centre.
     #[inline(always)]
@@ -72,9 +91,7 @@ impl BodyForcing {
         let force = sums.force + (self.gravity_m_s2 * body.mass_kg + body.applied_force);
         (force, sums.torque + roll)
     }
-}
 
-impl BodyForcing {
     /// The summation and second half kick of a step that left them to the next step's first pass
     /// (`World::run_steps`): [`BodyForcing::total`], then [`half_kick`] of `v` and `l`; returns (F, T)
     /// for that pass's first half kick.

@@ -75,7 +75,8 @@ impl<'a> WallStage<'a> {
 
     /// The candidates' contacts, out of line so that the gather and the fused phase share one copy: with
     /// one copy inlined in each, the compiler left the rolling stage's branches out of line (called, not
-    /// inlined), and gather and walls took about 8 ns per sphere-step more in the bench.
+    /// inlined), and gather and walls took about 8 ns per sphere-step more in the bench. (The branches'
+    /// second call, which made that a judgement call, is gone too: `lanes::choose` for scalars.)
     #[inline(never)]
     fn candidates(
         &self,

@@ -132,8 +132,9 @@ impl StopWhen {
     }
 }
 
-/// A touching pair's weight in the pair phase's shares, in units of a candidate pair apart: the touch
-/// test is about 2 ns per pair, a contact through the stages about 20 (one thread, this VM).
+/// A touching pair's weight in the pair phase's shares, in units of a candidate pair apart. An estimate
+/// from the timing-only builds of 2026-12-15 (one thread, this VM): the touch test about 7 ns per
+/// sphere-step over 3.2 candidate pairs, the rest of the phase about 45 over 2 contacts.
 const TOUCHING_PAIR_WEIGHT: u64 = 9;
 
 /// Contact loads summed onto one sphere (slot order), in rows (fourth value zero) so that the pair kernel
@@ -578,15 +579,12 @@ impl World {
         stop: impl Fn(&World) -> bool,
     ) -> (bool, bool) {
         let team = self.team();
-        // run_steps lets nothing change the layout between steps, but a pending kick must not outlive
-        // a layout change either way: it reads the loads by the last step's slots.
-        let mut pending = pending;
-        if pending && self.dirty {
-            let t = Instant::now();
-            self.accumulate_and_kick(&team, self.config.dt_s);
-            self.times.accumulate += t.elapsed();
-            pending = false;
-        }
+        // A pending kick reads the loads by the last step's slots, so the layout must still stand: a
+        // step ends on its final layout, and run_steps lets nothing change it between two steps.
+        debug_assert!(
+            !(pending && self.dirty),
+            "a pending kick across a layout change"
+        );
         if self.dirty {
             let t = Instant::now();
             self.refresh_layout();
@@ -604,7 +602,7 @@ impl World {
             w.advance(dt);
         }
         let (mut gathered, mut moved) = (None, false);
-        if self.lone_spheres_in_slot_order && !self.dirty {
+        if self.lone_spheres_in_slot_order {
             let (contacts, m) = self.integrate_and_gather(&team, dt, pending);
             self.kicks_folded += pending as u64;
             self.times.walls += t0.elapsed();
@@ -623,8 +621,11 @@ impl World {
             gathered = None;
         }
         self.compute_contacts(&team, gathered);
+        // compute_contacts ends on the final layout (it rebuilds when the gather asks), which is
+        // what lets the next step take this one's kick.
+        debug_assert!(!self.dirty);
         let stopped = defer && stop(self);
-        let deferred = defer && !stopped && !self.dirty;
+        let deferred = defer && !stopped;
         if !deferred {
             let t3 = Instant::now();
             self.accumulate_and_kick(&team, dt);
@@ -705,12 +706,12 @@ impl World {
                 // (its spheres still where the last step placed them); its ω would be overwritten below
                 // unread, so it is not formed.
                 let (f, t) = if pending_kick {
-                    let mut sums = LoadSums::default();
-                    for s in spheres.clone() {
-                        if let Some(acc) = load.get(slot_of_sphere[s] as usize) {
-                            sums.add(acc, sx[s - s0] - x[k]);
-                        }
-                    }
+                    let sums = LoadSums::of_body(
+                        load,
+                        &slot_of_sphere[spheres.clone()],
+                        &sx[spheres.start - s0..spheres.end - s0],
+                        x[k],
+                    );
                     let body = BodyState {
                         omega: w[k],
                         quat: q[k],
@@ -1097,17 +1098,14 @@ impl World {
                     t_out[k] = DVec3::ZERO;
                     continue;
                 }
-                let mut sums = LoadSums::default();
                 let members =
                     first_sphere[b] as usize..(first_sphere[b] + sphere_count[b]) as usize;
-                for (&slot, &x) in slot_of_sphere[members.clone()]
-                    .iter()
-                    .zip(&spheres.pos[members])
-                {
-                    if let Some(acc) = load.get(slot as usize) {
-                        sums.add(acc, x - pos[b]);
-                    }
-                }
+                let sums = LoadSums::of_body(
+                    load,
+                    &slot_of_sphere[members.clone()],
+                    &spheres.pos[members],
+                    pos[b],
+                );
                 let body = BodyState {
                     omega: w[k],
                     quat: quat[b],
