@@ -75,7 +75,7 @@ fn main() {
         for ((a, b), h) in pairs.iter().zip(history.iter_mut()) {
             let mut scratch = sphere_sphere(&Side::from(a), &Side::from(b));
             let f = model.evaluate(&coefficients, &mut scratch, h, dt);
-            check += DVec3::from(f.force_i) + DVec3::from(f.torque_j) + DVec3::from(f.roll_j);
+            check += DVec3::from(f.force_i) + DVec3::from(f.torque_j) + DVec3::splat(f.roll_size_j);
         }
     }
     let one = start.elapsed().as_secs_f64() * 1e9 / (REPETITIONS * CONTACTS) as f64;
@@ -86,7 +86,7 @@ fn main() {
             let side = |pick: fn(&(ContactSide, ContactSide)) -> &ContactSide| {
                 let rows: [SideRows; LANES] =
                     std::array::from_fn(|l| SideRows::new(pick(&c[l]), 0));
-                Side::from_rows(std::array::from_fn(|l| &rows[l]), false)
+                Side::from_rows(std::array::from_fn(|l| &rows[l]), model.side_fields())
             };
             (side(|p| &p.0), side(|p| &p.1))
         })
@@ -99,7 +99,14 @@ fn main() {
         for ((a, b), h) in packed.iter().zip(history.iter_mut()) {
             let mut scratch = sphere_sphere(a, b);
             let f = model.evaluate(&lanes, &mut scratch, h, dt);
-            sum = sum + f.force_i + f.torque_j + f.roll_j;
+            sum = sum
+                + f.force_i
+                + f.torque_j
+                + Vec3 {
+                    x: f.roll_size_j,
+                    y: f.roll_size_j,
+                    z: f.roll_size_j,
+                };
         }
     }
     let four = start.elapsed().as_secs_f64() * 1e9 / (REPETITIONS * CONTACTS) as f64;

@@ -5,7 +5,7 @@
 //! lane-wise choice that leaks one lane's branch into another.
 
 use glam::DVec3;
-use repose::dem::contact::lanes::{Batch, LANES};
+use repose::dem::contact::lanes::{Batch, LANES, lane};
 use repose::dem::contact::{
     CdtOptions, Coefficients, ContactHistory, ContactModel, ContactSide, EpsdOptions, HistoryLanes,
     LeverArm, RollingModel, Side, SideRows, sphere_sphere,
@@ -93,12 +93,12 @@ fn batched_contacts_equal_single_contacts_bit_for_bit() {
     for seed in 1..=25 {
         let set = contacts(seed);
         for model in &models {
-            let with_com = model.needs_body_centres();
+            let fields = model.side_fields();
             // Through the slot records and transposes the pair kernel uses.
             let rows_a: Vec<SideRows> = set.iter().map(|c| SideRows::new(&c.0, 0)).collect();
             let rows_b: Vec<SideRows> = set.iter().map(|c| SideRows::new(&c.1, 0)).collect();
-            let a = Side::from_rows(std::array::from_fn(|l| &rows_a[l]), with_com);
-            let b = Side::from_rows(std::array::from_fn(|l| &rows_b[l]), with_com);
+            let a = Side::from_rows(std::array::from_fn(|l| &rows_a[l]), fields);
+            let b = Side::from_rows(std::array::from_fn(|l| &rows_b[l]), fields);
             let mut lanes = HistoryLanes::<Batch>::gather(std::array::from_fn(|l| set[l].2));
             let mut batch = sphere_sphere(&a, &b);
             let forces = model.evaluate(&Coefficients::splat(&p), &mut batch, &mut lanes, 1e-5);
@@ -124,6 +124,16 @@ fn batched_contacts_equal_single_contacts_bit_for_bit() {
                 );
                 assert_eq!(bits(forces.roll_i.lane(l)), bits(f.roll_i.into()), "{what}");
                 assert_eq!(bits(forces.roll_j.lane(l)), bits(f.roll_j.into()), "{what}");
+                assert_eq!(
+                    lane(forces.roll_size_i, l).to_bits(),
+                    f.roll_size_i.to_bits(),
+                    "{what}"
+                );
+                assert_eq!(
+                    lane(forces.roll_size_j, l).to_bits(),
+                    f.roll_size_j.to_bits(),
+                    "{what}"
+                );
                 let (kept, single) = (lanes.lane(l), ContactHistory::from(history));
                 assert_eq!(bits(kept.shear_m), bits(single.shear_m), "history, {what}");
                 assert_eq!(

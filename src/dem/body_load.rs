@@ -7,12 +7,14 @@ use glam::{DQuat, DVec3};
 use crate::dem::world::{RollingLimiter, SphereLoad};
 
 /// A body's contact loads summed over its spheres, in sphere order: force (N), torque about the body
-/// centre (N·m), rolling torque (N·m).
+/// centre (N·m), rolling torque given as vectors (N·m) and as sizes along the body's ω̂ (N·m; see
+/// `SphereLoad`).
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct LoadSums {
     force: DVec3,
     torque: DVec3,
     roll: DVec3,
+    roll_size: f64,
 }
 
 impl LoadSums {
@@ -41,6 +43,7 @@ impl LoadSums {
     pub(crate) fn add(&mut self, load: &SphereLoad, arm_m: DVec3) {
         let force = load.force.vector();
         self.roll += load.roll.vector();
+        self.roll_size += load.torque.0[3];
         self.force += force;
         self.torque += arm_m.cross(force) + load.torque.vector();
     }
@@ -62,6 +65,8 @@ pub(crate) struct BodyForcing {
 pub(crate) struct BodyState {
     /// ω, rad/s.
     pub(crate) omega: DVec3,
+    /// ω̂ as the step's contacts read it (zero for ω = 0): the direction of the rolling sizes.
+    pub(crate) omega_unit: DVec3,
     /// Orientation (body to world).
     pub(crate) quat: DQuat,
     /// Principal moments of inertia, kg·m².
@@ -73,11 +78,11 @@ pub(crate) struct BodyState {
 }
 
 impl BodyForcing {
-    /// Force F = ΣF_contact + m g + F_applied (N) and torque T = ΣT_contact + T_roll (N·m), the rolling
-    /// torque through the limiter when one is set.
+    /// Force F = ΣF_contact + m g + F_applied (N) and torque T = ΣT_contact + T_roll (N·m), with
+    /// T_roll = ΣT_roll,vector + (Σ size) ω̂ through the limiter when one is set.
     #[inline(always)]
     pub(crate) fn total(&self, sums: LoadSums, body: &BodyState) -> (DVec3, DVec3) {
-        let mut roll = sums.roll;
+        let mut roll = sums.roll + body.omega_unit * sums.roll_size;
         if let Some(lim) = self.limiter {
             roll = limit_rolling(
                 roll,

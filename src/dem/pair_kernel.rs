@@ -7,7 +7,7 @@
 //! the result is the same for any thread count and batching (`tests/contact_batch.rs`,
 //! `tests/determinism.rs`).
 
-use crate::dem::contact::lanes::{LANES, lane, rows};
+use crate::dem::contact::lanes::{LANES, lane, rows, rows_with};
 use crate::dem::contact::{
     Coefficients, ContactHistory, ContactModel, HistoryLanes, Side, SideRows, sphere_sphere,
     spheres_touch,
@@ -47,6 +47,26 @@ pub(crate) fn pair_block(
     model: &ContactModel,
     dt: f64,
 ) -> (usize, (f64, usize)) {
+    // Two copies of the kernel: one where nothing of the rolling torque vectors is kept. With a run-time
+    // test in one copy, the vectors stayed live through every batch and the pair phase took 5 ns per
+    // sphere-step more (bench, one thread, 2026-12-15).
+    if model.rolling_vectors() {
+        contacts_of_block::<true>(block, kin, balls, dense, n_mat, model, dt)
+    } else {
+        contacts_of_block::<false>(block, kin, balls, dense, n_mat, model, dt)
+    }
+}
+
+/// [`pair_block`], adding rolling torque vectors to the loads when `ROLLING_VECTORS`.
+fn contacts_of_block<const ROLLING_VECTORS: bool>(
+    block: PairBlock<'_>,
+    kin: &[SideRows],
+    balls: &[[f64; 4]],
+    dense: &[Coefficients],
+    n_mat: usize,
+    model: &ContactModel,
+    dt: f64,
+) -> (usize, (f64, usize)) {
     let PairBlock {
         first_pair,
         pairs,
@@ -58,7 +78,7 @@ pub(crate) fn pair_block(
     let mut worst = (0.0, usize::MAX);
     let mut touching = [0usize; TOUCH_WINDOW];
     let mut apart = [0usize; TOUCH_WINDOW];
-    let with_com = model.needs_body_centres();
+    let fields = model.side_fields();
     for window in (0..pairs.len()).step_by(TOUCH_WINDOW) {
         let (mut n, mut m) = (0, 0);
         let end = pairs.len().min(window + TOUCH_WINDOW);
@@ -77,8 +97,8 @@ pub(crate) fn pair_block(
             let ks: [usize; LANES] =
                 std::array::from_fn(|l| batch.get(l).copied().unwrap_or(batch[0]));
             let ends = ks.map(|k| pairs[k].map(|s| &kin[s as usize]));
-            let side_a = Side::from_rows(ends.map(|[a, _]| a), with_com);
-            let side_b = Side::from_rows(ends.map(|[_, b]| b), with_com);
+            let side_a = Side::from_rows(ends.map(|[a, _]| a), fields);
+            let side_b = Side::from_rows(ends.map(|[_, b]| b), fields);
             let kind = ends.map(|[a, b]| a.material() * n_mat + b.material());
             // Usually one material pair throughout: its coefficients once, not four lanes packed.
             let params = if kind.iter().all(|&q| q == kind[0]) {
@@ -90,8 +110,10 @@ pub(crate) fn pair_block(
             let mut scratch = sphere_sphere(&side_a, &side_b);
             let frac = scratch.delta_n_m / side_a.radius_m.min(side_b.radius_m);
             let f = model.evaluate(&params, &mut scratch, &mut lanes, dt);
-            let (force, torque_i, torque_j) = (rows(f.force_i), rows(f.torque_i), rows(f.torque_j));
-            let (roll_i, roll_j) = (rows(f.roll_i), rows(f.roll_j));
+            // The rolling sizes ride in the torque rows' spare fourth value (`SphereLoad`).
+            let force = rows(f.force_i);
+            let torque_i = rows_with(f.torque_i, f.roll_size_i);
+            let torque_j = rows_with(f.torque_j, f.roll_size_j);
             for (l, &k) in ks.iter().enumerate().take(batch.len()) {
                 history[k] = lanes.lane(l);
                 if lane(frac, l) > worst.0 {
@@ -101,11 +123,17 @@ pub(crate) fn pair_block(
                 let la = &mut load[a];
                 la.force.add(force[l]);
                 la.torque.add(torque_i[l]);
-                la.roll.add(roll_i[l]);
                 let lb = &mut load[b];
                 lb.force.sub(force[l]);
                 lb.torque.add(torque_j[l]);
-                lb.roll.add(roll_j[l]);
+            }
+            if ROLLING_VECTORS {
+                let (roll_i, roll_j) = (rows(f.roll_i), rows(f.roll_j));
+                for (l, &k) in ks.iter().enumerate().take(batch.len()) {
+                    let [a, b] = pairs[k].map(|s| s as usize - load_base);
+                    load[a].roll.add(roll_i[l]);
+                    load[b].roll.add(roll_j[l]);
+                }
             }
             contacts += batch.len();
         }

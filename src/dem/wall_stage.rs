@@ -87,6 +87,7 @@ impl<'a> WallStage<'a> {
         load: &mut SphereLoad,
     ) -> usize {
         let (mut force, mut torque, mut roll) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+        let mut roll_size = 0.0;
         let mut contacts = 0;
         for c in candidates {
             let wall = &self.walls[self.wall_pairs[c][1] as usize];
@@ -112,11 +113,12 @@ impl<'a> WallStage<'a> {
             force += DVec3::from(f.force_i);
             torque += DVec3::from(f.torque_i);
             roll += DVec3::from(f.roll_i);
+            roll_size += f.roll_size_i;
             contacts += 1;
         }
         *load = SphereLoad {
             force: Row::new(force, 0.0),
-            torque: Row::new(torque, 0.0),
+            torque: Row::new(torque, roll_size),
             roll: Row::new(roll, 0.0),
         };
         contacts

@@ -137,13 +137,17 @@ impl StopWhen {
 /// sphere-step over 3.2 candidate pairs, the rest of the phase about 45 over 2 contacts.
 const TOUCHING_PAIR_WEIGHT: u64 = 9;
 
-/// Contact loads summed onto one sphere (slot order), in rows (fourth value zero) so that the pair kernel
-/// adds a lane's result with one vector operation per quantity: force, tangential torque about the sphere
-/// centre, rolling torque on its body.
+/// Contact loads summed onto one sphere (slot order), in rows so that the pair kernel adds a lane's
+/// result with one vector operation per quantity.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct SphereLoad {
+    /// Force, N (fourth value zero).
     pub(crate) force: Row,
+    /// Tangential torque about the sphere centre (N·m), and in the fourth value the summed rolling
+    /// torque sizes of a model whose rolling torques lie along the body's ω̂ (N·m, `RollingTorques`):
+    /// the body's rolling torque then has that size times its ω̂.
     pub(crate) torque: Row,
+    /// Rolling torque on the sphere's body of a model that gives vectors, N·m (fourth value zero).
     pub(crate) roll: Row,
 }
 
@@ -714,6 +718,7 @@ impl World {
                     );
                     let body = BodyState {
                         omega: w[k],
+                        omega_unit: wu[k],
                         quat: q[k],
                         inertia_kg_m2: inertia_kg_m2[b],
                         mass_kg: mass_kg[b],
@@ -930,6 +935,7 @@ impl World {
                         sums.add(&load[k], sx[k] - x[k]);
                         let body = BodyState {
                             omega: w[k],
+                            omega_unit: wu[k],
                             quat: quat[k],
                             inertia_kg_m2: inertia_kg_m2[k],
                             mass_kg: mass_kg[k],
@@ -1061,6 +1067,7 @@ impl World {
         let load = &self.load;
         let slot_of_sphere = &self.neighbors.slot_of_sphere;
         let inv_inertia_world = &self.inv_inertia_world;
+        let omega_unit = &self.omega_unit;
         let ranges = &self.shares.bodies;
         let Bodies {
             pos,
@@ -1108,6 +1115,7 @@ impl World {
                 );
                 let body = BodyState {
                     omega: w[k],
+                    omega_unit: omega_unit[b],
                     quat: quat[b],
                     inertia_kg_m2: inertia_kg_m2[b],
                     mass_kg: mass_kg[b],

@@ -349,7 +349,13 @@ pub fn columns(rows: [&Row; LANES]) -> [Batch; 4] {
 /// A 3-vector of batches as one row per lane (fourth value zero); the inverse of [`columns`].
 #[inline(always)]
 pub fn rows(v: Vec3<Batch>) -> [Row; LANES] {
-    transpose([v.x, v.y, v.z, f64x4::splat(0.0)]).map(|r| Row(r.to_array()))
+    rows_with(v, f64x4::splat(0.0))
+}
+
+/// A 3-vector and a fourth value per lane as one row per lane.
+#[inline(always)]
+pub fn rows_with(v: Vec3<Batch>, w: Batch) -> [Row; LANES] {
+    transpose([v.x, v.y, v.z, w]).map(|r| Row(r.to_array()))
 }
 
 /// The 4 × 4 transpose: lane `l` of output `c` is lane `c` of input `l`. With AVX, four unpacks and four

@@ -13,7 +13,9 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 pub use normal::HertzNormal;
-pub use rolling::{CdtOptions, EpsdOptions, LeverArm, RollingForce, RollingModel, RollingOmega};
+pub use rolling::{
+    CdtOptions, EpsdOptions, LeverArm, RollingForce, RollingModel, RollingOmega, RollingTorques,
+};
 pub use tangential::{CoulombReference, MindlinTangential};
 
 use crate::dem::mixing::PairParams;
@@ -242,10 +244,15 @@ pub struct PairForces<T = f64> {
     pub torque_i: Vec3<T>,
     /// Torque of the tangential force about j's sphere centre, N·m.
     pub torque_j: Vec3<T>,
-    /// Rolling-resistance torque on body i, N·m.
+    /// Rolling-resistance torque on body i, N·m (zero when the model gives sizes, below).
     pub roll_i: Vec3<T>,
-    /// Rolling-resistance torque on body j, N·m.
+    /// Rolling-resistance torque on body j, N·m (zero when the model gives sizes).
     pub roll_j: Vec3<T>,
+    /// For a model whose rolling torques lie along each body's own ω̂ ([`RollingModel::along_own_omega`]),
+    /// the torque on body i as a multiple of ω̂_i, N·m (else zero; see [`RollingTorques`]).
+    pub roll_size_i: T,
+    /// The same for body j.
+    pub roll_size_j: T,
 }
 
 /// The composed contact model: Hertz normal, Mindlin tangential with history, a rolling model.
@@ -286,6 +293,20 @@ impl ContactModel {
         )
     }
 
+    /// True when the rolling stage gives torque vectors ([`PairForces::roll_i`]), false when it gives
+    /// none or only sizes along each body's ω̂ ([`PairForces::roll_size_i`]).
+    pub fn rolling_vectors(&self) -> bool {
+        !matches!(self.rolling, RollingModel::None) && !self.rolling.along_own_omega()
+    }
+
+    /// What the stages read of a contact side beyond its motion and size.
+    pub fn side_fields(&self) -> SideFields {
+        SideFields {
+            body_centre: self.needs_body_centres(),
+            omega_unit: self.rolling.reads_omega_unit(),
+        }
+    }
+
     /// Runs the stages in order on one contact (or a batch) and returns its forces.
     #[inline(always)]
     pub fn evaluate<T: Real>(
@@ -300,7 +321,7 @@ impl ContactModel {
         let ft = self
             .tangential
             .apply(params, scratch, &mut history.shear_m, dt);
-        let (roll_i, roll_j) = self
+        let roll = self
             .rolling
             .apply(params, scratch, &mut history.roll_torque_nm, dt);
         let en_x_ft = scratch.en.cross(ft);
@@ -308,8 +329,10 @@ impl ContactModel {
             force_i: scratch.en.scale(scratch.fn_total_n) + ft,
             torque_i: en_x_ft.scale(scratch.lever_i_m.negate()),
             torque_j: en_x_ft.scale(scratch.lever_j_m.negate()),
-            roll_i,
-            roll_j,
+            roll_i: roll.roll_i,
+            roll_j: roll.roll_j,
+            roll_size_i: roll.size_i,
+            roll_size_j: roll.size_j,
         }
     }
 }
@@ -385,11 +408,21 @@ impl SideRows {
     }
 }
 
+/// The optional parts of a contact side that a model reads ([`ContactModel::side_fields`]); the pair
+/// kernel transposes only those (the others are left zero).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SideFields {
+    /// The centre of mass of the owning body.
+    pub body_centre: bool,
+    /// ω/|ω| of the owning body.
+    pub omega_unit: bool,
+}
+
 impl Side<Batch> {
-    /// Each lane's side, transposed from its rows; the body centres only `with_com` (else zero: the
-    /// default model never reads them, see [`ContactModel::needs_body_centres`]).
+    /// Each lane's side, transposed from its rows; the body centre and ω̂ only when `fields` asks for
+    /// them (else zero: the default model reads neither).
     #[inline(always)]
-    pub fn from_rows(r: [&SideRows; LANES], with_com: bool) -> Self {
+    pub fn from_rows(r: [&SideRows; LANES], fields: SideFields) -> Self {
         let vector = |c: [Batch; 4]| Vec3 {
             x: c[0],
             y: c[1],
@@ -401,10 +434,14 @@ impl Side<Batch> {
             pos: vector(ball),
             vel: vector(vel_mass),
             omega: vector(columns(r.map(|s| &s.omega_material))),
-            omega_unit: vector(columns(r.map(|s| &s.omega_unit))),
+            omega_unit: if fields.omega_unit {
+                vector(columns(r.map(|s| &s.omega_unit)))
+            } else {
+                Vec3::zero()
+            },
             radius_m: ball[3],
             body_mass_kg: vel_mass[3],
-            body_com: if with_com {
+            body_com: if fields.body_centre {
                 vector(columns(r.map(|s| &s.body_com)))
             } else {
                 Vec3::zero()

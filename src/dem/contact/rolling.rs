@@ -104,8 +104,66 @@ impl Default for RollingModel {
     }
 }
 
+/// The rolling torques of one contact on bodies i and j, N·m: either vectors, or, for a model whose
+/// torques lie along each body's own ω̂ ([`RollingModel::along_own_omega`]), their sizes: the torque on
+/// i is `size_i` ω̂_i. All the contacts of a body then share one direction, so a sphere's rolling load is
+/// one number, and ω̂ is applied once per body and step where the loads are summed (`body_load.rs`),
+/// instead of once per contact.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RollingTorques<T = f64> {
+    /// Torque on i (zero for an own-ω̂ model), N·m.
+    pub roll_i: Vec3<T>,
+    /// Torque on j (zero for an own-ω̂ model), N·m.
+    pub roll_j: Vec3<T>,
+    /// Torque on i as a multiple of ω̂_i (zero unless an own-ω̂ model), N·m.
+    pub size_i: T,
+    /// Torque on j as a multiple of ω̂_j (zero unless an own-ω̂ model), N·m.
+    pub size_j: T,
+}
+
+impl<T: Real> RollingTorques<T> {
+    /// Torques given as vectors.
+    #[inline(always)]
+    fn vectors(roll_i: Vec3<T>, roll_j: Vec3<T>) -> Self {
+        let zero = T::splat(0.0);
+        Self {
+            roll_i,
+            roll_j,
+            size_i: zero,
+            size_j: zero,
+        }
+    }
+}
+
 impl RollingModel {
-    /// Returns the rolling torques on (i, j), N·m; `spring` is the EPSD torque history.
+    /// True when every rolling torque of a body lies along the body's own ω̂ (CDT with each body's own
+    /// ω and the normal component kept: EDEM's documented model), so that [`RollingModel::apply`]
+    /// returns sizes instead of vectors.
+    pub fn along_own_omega(&self) -> bool {
+        matches!(
+            self,
+            Self::Cdt(CdtOptions {
+                omega: RollingOmega::Own,
+                remove_torsion: false,
+                ..
+            })
+        )
+    }
+
+    /// True when the stage reads the bodies' ω̂ in each contact (own ω̂ with the normal component
+    /// removed, which turns it per contact).
+    pub fn reads_omega_unit(&self) -> bool {
+        matches!(
+            self,
+            Self::Cdt(CdtOptions {
+                omega: RollingOmega::Own,
+                remove_torsion: true,
+                ..
+            })
+        )
+    }
+
+    /// Returns the rolling torques on (i, j); `spring` is the EPSD torque history.
     #[inline(always)]
     pub fn apply<T: Real>(
         &self,
@@ -113,16 +171,28 @@ impl RollingModel {
         s: &ContactScratch<T>,
         spring: &mut Vec3<T>,
         dt: T,
-    ) -> (Vec3<T>, Vec3<T>) {
+    ) -> RollingTorques<T> {
         match self {
-            Self::None => (Vec3::zero(), Vec3::zero()),
+            Self::None => RollingTorques::zero(),
             Self::Cdt(options) => without_friction(p, || cdt(options, p, s)),
             Self::Epsd(options) => {
-                let (torques, new_spring) =
+                let ((roll_i, roll_j), new_spring) =
                     without_friction(p, || epsd(options, p, s, *spring, dt));
                 *spring = new_spring;
-                torques
+                RollingTorques::vectors(roll_i, roll_j)
             }
+        }
+    }
+}
+
+impl<T: Real> Select<T> for RollingTorques<T> {
+    #[inline(always)]
+    fn select(mask: T::Mask, yes: Self, no: Self) -> Self {
+        Self {
+            roll_i: Select::<T>::select(mask, yes.roll_i, no.roll_i),
+            roll_j: Select::<T>::select(mask, yes.roll_j, no.roll_j),
+            size_i: T::select(mask, yes.size_i, no.size_i),
+            size_j: T::select(mask, yes.size_j, no.size_j),
         }
     }
 }
@@ -145,6 +215,13 @@ impl<T: Real> Zero for Vec3<T> {
     #[inline(always)]
     fn zero() -> Self {
         Vec3::zero()
+    }
+}
+
+impl<T: Real> Zero for RollingTorques<T> {
+    #[inline(always)]
+    fn zero() -> Self {
+        Self::vectors(Vec3::zero(), Vec3::zero())
     }
 }
 
@@ -174,9 +251,10 @@ fn without_torsion<T: Real>(unit: Vec3<T>, en: Vec3<T>, remove_torsion: bool) ->
 /// CDT: τ_b = −μr F R_b ω̂_b (own ω; EDEM) or τ_i = −τ_j = −μr F R ω̂_rel (LIGGGHTS), N·m.
 ///
 /// F is |F_n,total| or k_n δn, R_b the chosen lever arm (m); source: EDEM standard rolling friction page,
-/// LIGGGHTS `rolling_model_cdt.h` (physics.md §1.5).
+/// LIGGGHTS `rolling_model_cdt.h` (physics.md §1.5). With own ω̂ and the normal component kept, the
+/// sizes −μr F R_b (the ω̂_b factor is applied per body, [`RollingTorques`]).
 #[inline(always)]
-fn cdt<T: Real>(o: &CdtOptions, p: &Coefficients<T>, s: &ContactScratch<T>) -> (Vec3<T>, Vec3<T>) {
+fn cdt<T: Real>(o: &CdtOptions, p: &Coefficients<T>, s: &ContactScratch<T>) -> RollingTorques<T> {
     let force = match o.force {
         RollingForce::Total => s.fn_total_n.abs(),
         RollingForce::Elastic => s.fn_elastic_n,
@@ -188,21 +266,30 @@ fn cdt<T: Real>(o: &CdtOptions, p: &Coefficients<T>, s: &ContactScratch<T>) -> (
     };
     let scale = p.rolling_friction * force;
     let against = scale.negate();
+    let (size_i, size_j) = (
+        against * arm_i,
+        if s.is_wall {
+            T::splat(0.0)
+        } else {
+            against * arm_j
+        },
+    );
     match o.omega {
+        RollingOmega::Own if !o.remove_torsion => RollingTorques {
+            roll_i: Vec3::zero(),
+            roll_j: Vec3::zero(),
+            size_i,
+            size_j,
+        },
         RollingOmega::Own => {
             // Each body's ω̂ comes precomputed with the contact sides (one per body and step).
-            let roll_i =
-                without_torsion(s.omega_unit_i, s.en, o.remove_torsion).scale(against * arm_i);
-            let roll_j = if s.is_wall {
-                Vec3::zero()
-            } else {
-                without_torsion(s.omega_unit_j, s.en, o.remove_torsion).scale(against * arm_j)
-            };
-            (roll_i, roll_j)
+            let roll_i = without_torsion(s.omega_unit_i, s.en, true).scale(size_i);
+            let roll_j = without_torsion(s.omega_unit_j, s.en, true).scale(size_j);
+            RollingTorques::vectors(roll_i, roll_j)
         }
         RollingOmega::Relative => {
             let unit = direction(s.omega_i - s.omega_j, s.en, o.remove_torsion);
-            (unit.scale(against * arm_i), unit.scale(scale * arm_j))
+            RollingTorques::vectors(unit.scale(against * arm_i), unit.scale(scale * arm_j))
         }
     }
 }
