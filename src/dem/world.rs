@@ -10,8 +10,8 @@
 //!    the slot's load (`wall_stage.rs`);
 //! 4. sphere–sphere contacts block by block, even blocks then odd blocks (neighbor.rs), each contact
 //!    added to both slots' loads;
-//! 5. per body: loads summed over its spheres in sphere order, gravity, the optional rolling limiter, the
-//!    second half kick.
+//! 5. per body: loads summed over its spheres in sphere order (rolling torques given as sizes times the
+//!    body's ω̂), gravity, the optional rolling limiter, the second half kick.
 //!
 //! A world of lone spheres kept in slot order runs 1 and 3 as one pass over the slots
 //! ([`World::integrate_and_gather`]), and rebuilds after it when the pass found a sphere past the skin.
