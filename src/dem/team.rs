@@ -182,6 +182,93 @@ impl Team {
     }
 }
 
+impl Team {
+    /// Folds `f` over every item. Workers 2i and 2i + 1 share `ranges[i]` of the items, the first taking
+    /// them from the front, the second from the back, until they meet; so a pair of workers balances
+    /// itself whatever the items cost, and each keeps to its end of the range (of space, for items in
+    /// spatial order). `ranges` should hold `(size + 1) / 2` ranges; a range without a worker is left
+    /// out. Returns one accumulator per worker. Which worker folds an item depends on timing, so callers
+    /// must combine the accumulators with an operation whose result does not (a sum of integers, a
+    /// maximum with ties broken by index), and items must not share what they write.
+    pub fn fold_from_both_ends<T: Send, A: Send + Default>(
+        &self,
+        items: Vec<T>,
+        ranges: &[(usize, usize)],
+        f: impl Fn(&mut A, T) + Sync,
+    ) -> Vec<A> {
+        let items: Vec<Mutex<Option<T>>> = items.into_iter().map(|p| Mutex::new(Some(p))).collect();
+        let ends: Vec<RangeEnds> = ranges.iter().map(|&(a, b)| RangeEnds::new(a, b)).collect();
+        let outbox: Vec<Mutex<Option<A>>> = (0..self.size).map(|_| Mutex::new(None)).collect();
+        self.run(|w| {
+            let Some(range) = ends.get(w / 2) else {
+                return;
+            };
+            let from_back = w % 2 == 1;
+            let mut acc = A::default();
+            while let Some(i) = range.claim(from_back) {
+                let item = items.get(i).and_then(|m| {
+                    m.lock()
+                        .unwrap_or_else(std::sync::PoisonError::into_inner)
+                        .take()
+                });
+                if let Some(item) = item {
+                    f(&mut acc, item);
+                }
+            }
+            if let Some(slot) = outbox.get(w) {
+                *slot
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(acc);
+            }
+        });
+        outbox
+            .into_iter()
+            .filter_map(|m| {
+                m.into_inner()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+            })
+            .collect()
+    }
+}
+
+/// The unclaimed part `front..back` of a range of items, both ends in one atomic word so that a claim
+/// from either end is one compare-and-swap and the two ends never cross.
+struct RangeEnds(AtomicU64);
+
+impl RangeEnds {
+    fn new(front: usize, back: usize) -> Self {
+        Self(AtomicU64::new(Self::pack(front, back)))
+    }
+
+    fn pack(front: usize, back: usize) -> u64 {
+        // Item indices fit 32 bits (pair blocks, slots): the front in the low half, the back in the high.
+        (front as u64 & 0xffff_ffff) | ((back as u64) << 32)
+    }
+
+    /// The next item from the front (or the back), or `None` once the ends have met.
+    fn claim(&self, from_back: bool) -> Option<usize> {
+        let mut now = self.0.load(Ordering::Acquire);
+        loop {
+            let (front, back) = ((now & 0xffff_ffff) as usize, (now >> 32) as usize);
+            if front >= back {
+                return None;
+            }
+            let (next, item) = if from_back {
+                (Self::pack(front, back - 1), back - 1)
+            } else {
+                (Self::pack(front + 1, back), front)
+            };
+            match self
+                .0
+                .compare_exchange_weak(now, next, Ordering::AcqRel, Ordering::Acquire)
+            {
+                Ok(_) => return Some(item),
+                Err(seen) => now = seen,
+            }
+        }
+    }
+}
+
 /// Waits (spinning, then yielding) until every worker finished the current job, and clears the job slot.
 struct WaitForWorkers<'a>(&'a Shared);
 
@@ -319,6 +406,31 @@ mod tests {
         }
         let sums = team.map_parts(vec![1u64, 2, 3], |x| x * 10);
         assert_eq!(sums, vec![10, 20, 30]);
+    }
+
+    #[test]
+    fn folding_from_both_ends_takes_every_item_once() {
+        for size in 1..=3 {
+            let team = Team::new(size).expect("spawn");
+            let n = 1000;
+            let ranges = balanced_ranges(n, size.div_ceil(2), |_| 1);
+            for _ in 0..50 {
+                let taken: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+                let accs = team.fold_from_both_ends(
+                    (0..n).collect(),
+                    &ranges,
+                    |acc: &mut (u64, usize), i: usize| {
+                        taken[i].fetch_add(1, Ordering::Relaxed);
+                        acc.0 += i as u64;
+                        acc.1 += 1;
+                    },
+                );
+                assert_eq!(accs.len(), size);
+                assert!(taken.iter().all(|t| t.load(Ordering::Relaxed) == 1));
+                let (sum, count) = accs.iter().fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+                assert_eq!((sum, count), ((n * (n - 1) / 2) as u64, n));
+            }
+        }
     }
 
     #[test]

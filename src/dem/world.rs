@@ -214,7 +214,7 @@ struct Shares {
 }
 
 /// One pair phase's blocks: per block its pair range and the slot range its pairs can touch, and per
-/// worker the range of blocks it takes.
+/// pair of workers the range of blocks they take from both ends (`Team::fold_from_both_ends`).
 #[derive(Clone, Debug, Default)]
 struct PairPhase {
     pairs: Vec<(usize, usize)>,
@@ -496,9 +496,11 @@ impl World {
             .map(|&(a, b)| (nl.wall_row_start[a] as usize, nl.wall_row_start[b] as usize))
             .collect();
         // Pairs touching now, which cost the pair kernel far more than pairs apart: a bed pressed into
-        // more contacts at its bottom than at its top would otherwise give one worker most of the work
-        // (measured: 28-56 % more pair-phase time on one of two workers). Only the shares depend on it,
-        // never a result.
+        // more contacts at its bottom than at its top would otherwise give one pair of workers most of
+        // the work. Within a pair of workers the blocks are shared from both ends as they come, so with
+        // two threads there is one range and no weights are needed. Only the shares depend on it, never
+        // a result.
+        let worker_pairs = size.div_ceil(2);
         let spheres = &self.spheres;
         let ball = |a: u32| {
             let s = nl.sphere_of_slot[a as usize] as usize;
@@ -506,7 +508,7 @@ impl World {
             [x.x, x.y, x.z, spheres.radius_m[s]]
         };
         let touching = |p0: usize, p1: usize| -> u64 {
-            if size == 1 {
+            if worker_pairs == 1 {
                 return 0;
             }
             nl.pairs[p0..p1]
@@ -537,7 +539,7 @@ impl World {
                 .iter()
                 .map(|&(p0, p1)| 1 + (p1 - p0) as u64 + TOUCHING_PAIR_WEIGHT * touching(p0, p1))
                 .collect();
-            phase.workers = balanced_ranges(weights.len(), size, |k| weights[k]);
+            phase.workers = balanced_ranges(weights.len(), worker_pairs, |k| weights[k]);
         }
         sh.team_size = size;
     }
@@ -1024,7 +1026,7 @@ impl World {
         let nl = &mut self.neighbors;
         let phase = &self.shares.phases[parity];
         let pairs = &nl.pairs;
-        let mut blocks = split_ranges(&mut nl.history, &phase.pairs)
+        let blocks: Vec<PairBlock<'_>> = split_ranges(&mut nl.history, &phase.pairs)
             .into_iter()
             .zip(split_ranges(&mut self.load, &phase.loads))
             .zip(phase.pairs.iter().zip(&phase.loads))
@@ -1034,27 +1036,21 @@ impl World {
                 history,
                 load_base: l0,
                 load,
-            });
-        let parts: Vec<Vec<PairBlock<'_>>> = phase
-            .workers
-            .iter()
-            .map(|&(lo, hi)| blocks.by_ref().take(hi - lo).collect())
-            .collect();
-        let results = team.map_parts(parts, |blocks| {
-            let mut contacts = 0usize;
-            let mut worst = (0.0, usize::MAX);
-            for block in blocks {
-                let (c, w) = pair_block(block, kin, balls, dense, n_mat, &model, dt);
-                contacts += c;
-                worst = worse(worst, w);
-            }
-            (contacts, worst)
-        });
-        results
-            .iter()
-            .fold((0, (0.0, usize::MAX)), |(c, w), &(rc, rw)| {
-                (c + rc, worse(w, rw))
             })
+            .collect();
+        // Measured 2026-12-15 with fixed shares weighed by contacts (a throwaway build timing each
+        // worker, default bench, two threads): 3.55 s against 2.43 s of work in the even phase, 3.18 s
+        // against 3.03 s in the odd. Blocks write disjoint loads, and the tallies combine in any order
+        // to the same result, so taking them as they come changes no bit.
+        let tallies =
+            team.fold_from_both_ends(blocks, &phase.workers, |t: &mut PairTally, block| {
+                let (c, w) = pair_block(block, kin, balls, dense, n_mat, &model, dt);
+                t.contacts += c;
+                t.worst = worse(t.worst, w);
+            });
+        tallies.iter().fold((0, (0.0, usize::MAX)), |(c, w), t| {
+            (c + t.contacts, worse(w, t.worst))
+        })
     }
 
     /// Sums contact loads onto bodies in a fixed order, adds gravity and applied forces, applies the
@@ -1177,6 +1173,22 @@ fn inverse_inertia_in_world(a: DMat3, inv_inertia: DVec3) -> DMat3 {
 }
 
 /// The larger overlap fraction; equal fractions go to the lower pair index (deterministic reductions).
+/// One worker's share of a pair phase's results: contacts, and the worst overlap fraction with its pair.
+#[derive(Clone, Copy, Debug)]
+struct PairTally {
+    contacts: usize,
+    worst: (f64, usize),
+}
+
+impl Default for PairTally {
+    fn default() -> Self {
+        Self {
+            contacts: 0,
+            worst: (0.0, usize::MAX),
+        }
+    }
+}
+
 fn worse(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
     if a.0 > b.0 || (a.0 == b.0 && a.1 <= b.1) {
         a
