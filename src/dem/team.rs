@@ -196,6 +196,16 @@ impl Team {
         ranges: &[(usize, usize)],
         f: impl Fn(&mut A, T) + Sync,
     ) -> Vec<A> {
+        if self.size == 1 {
+            // Alone, in order: no claims, no locks.
+            let mut acc = A::default();
+            for (i, item) in items.into_iter().enumerate() {
+                if ranges.iter().take(1).any(|&(a, b)| (a..b).contains(&i)) {
+                    f(&mut acc, item);
+                }
+            }
+            return vec![acc];
+        }
         let items: Vec<Mutex<Option<T>>> = items.into_iter().map(|p| Mutex::new(Some(p))).collect();
         let ends: Vec<RangeEnds> = ranges.iter().map(|&(a, b)| RangeEnds::new(a, b)).collect();
         let outbox: Vec<Mutex<Option<A>>> = (0..self.size).map(|_| Mutex::new(None)).collect();
