@@ -197,12 +197,11 @@ impl Team {
         f: impl Fn(&mut A, T) + Sync,
     ) -> Vec<A> {
         if self.size == 1 {
-            // Alone, in order: no claims, no locks.
+            // Alone, in order through its range: no claims, no locks.
+            let (front, back) = ranges.first().copied().unwrap_or((0, 0));
             let mut acc = A::default();
-            for (i, item) in items.into_iter().enumerate() {
-                if ranges.iter().take(1).any(|&(a, b)| (a..b).contains(&i)) {
-                    f(&mut acc, item);
-                }
+            for item in items.into_iter().take(back).skip(front) {
+                f(&mut acc, item);
             }
             return vec![acc];
         }
