@@ -7,7 +7,7 @@
 //! the result is the same for any thread count and batching (`tests/contact_batch.rs`,
 //! `tests/determinism.rs`).
 
-use crate::dem::contact::lanes::{LANES, lane, rows, rows_with};
+use crate::dem::contact::lanes::{Batch, LANES, lane, rows, rows_with};
 use crate::dem::contact::{
     Coefficients, ContactHistory, ContactModel, HistoryLanes, Side, SideRows, sphere_sphere,
     spheres_touch,
@@ -38,35 +38,110 @@ const TOUCH_WINDOW: usize = 64;
 /// [`LANES`] through the contact model (SIMD), then their loads added one by one in pair order, so the
 /// sums are those of a one-pair-at-a-time loop, bit for bit. A short last batch repeats its first pair in
 /// the empty lanes and drops their results.
+///
+/// `one_kind` is the index in `dense` of the material pair of every sphere pair, when all spheres share
+/// one material.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn pair_block(
     block: PairBlock<'_>,
     kin: &[SideRows],
     balls: &[[f64; 4]],
     dense: &[Coefficients],
     n_mat: usize,
+    one_kind: Option<usize>,
     model: &ContactModel,
     dt: f64,
 ) -> (usize, (f64, usize)) {
     // Two copies of the kernel: one where nothing of the rolling torque vectors is kept. With a run-time
     // test in one copy, the vectors stayed live through every batch and the pair phase took 5 ns per
     // sphere-step more (bench, one thread, 2026-12-15).
-    if model.rolling_vectors() {
-        contacts_of_block::<true>(block, kin, balls, dense, n_mat, model, dt)
-    } else {
-        contacts_of_block::<false>(block, kin, balls, dense, n_mat, model, dt)
+    let by_material = ByMaterial { dense, n_mat };
+    match (*model == ContactModel::EDEM, one_kind) {
+        (true, Some(kind)) => {
+            let one = OneKind(&Coefficients::splat(&dense[kind]));
+            contacts_of_block::<false, _, _>(block, kin, balls, one, EdemModel, dt)
+        }
+        (true, None) => {
+            contacts_of_block::<false, _, _>(block, kin, balls, by_material, EdemModel, dt)
+        }
+        (false, _) if model.rolling_vectors() => {
+            contacts_of_block::<true, _, _>(block, kin, balls, by_material, model, dt)
+        }
+        (false, _) => contacts_of_block::<false, _, _>(block, kin, balls, by_material, model, dt),
+    }
+}
+
+/// Where a batch's coefficients come from.
+trait BatchCoefficients: Copy {
+    /// The coefficients of the material pairs of the batch's contacts (`ends`: their two sides).
+    fn of(self, ends: &[[&SideRows; 2]; LANES]) -> Coefficients<Batch>;
+}
+
+/// Every sphere pair of one material pair: its coefficients packed once per block, no material read.
+#[derive(Clone, Copy)]
+struct OneKind<'a>(&'a Coefficients<Batch>);
+
+impl BatchCoefficients for OneKind<'_> {
+    #[inline(always)]
+    fn of(self, _: &[[&SideRows; 2]; LANES]) -> Coefficients<Batch> {
+        *self.0
+    }
+}
+
+/// Each contact's coefficients by the materials of its sides (`dense`, row-major over `n_mat`).
+#[derive(Clone, Copy)]
+struct ByMaterial<'a> {
+    dense: &'a [Coefficients],
+    n_mat: usize,
+}
+
+impl BatchCoefficients for ByMaterial<'_> {
+    #[inline(always)]
+    fn of(self, ends: &[[&SideRows; 2]; LANES]) -> Coefficients<Batch> {
+        let kind = ends.map(|[a, b]| a.material() * self.n_mat + b.material());
+        // Usually one material pair throughout: its coefficients once, not four lanes packed.
+        if kind.iter().all(|&q| q == kind[0]) {
+            Coefficients::splat(&self.dense[kind[0]])
+        } else {
+            Coefficients::gather(kind.map(|q| &self.dense[q]))
+        }
+    }
+}
+
+/// Where the kernel takes its contact model from: a value read at run time, or [`EdemModel`], a
+/// constant whose switches the compiler resolves, leaving one straight path through the stages.
+trait ModelSource: Copy {
+    fn model(self) -> ContactModel;
+}
+
+impl ModelSource for &ContactModel {
+    #[inline(always)]
+    fn model(self) -> ContactModel {
+        *self
+    }
+}
+
+/// The default model, [`ContactModel::EDEM`], known when the kernel is compiled.
+#[derive(Clone, Copy)]
+struct EdemModel;
+
+impl ModelSource for EdemModel {
+    #[inline(always)]
+    fn model(self) -> ContactModel {
+        ContactModel::EDEM
     }
 }
 
 /// [`pair_block`], adding rolling torque vectors to the loads when `ROLLING_VECTORS`.
-fn contacts_of_block<const ROLLING_VECTORS: bool>(
+fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: ModelSource>(
     block: PairBlock<'_>,
     kin: &[SideRows],
     balls: &[[f64; 4]],
-    dense: &[Coefficients],
-    n_mat: usize,
-    model: &ContactModel,
+    coefficients: C,
+    model: M,
     dt: f64,
 ) -> (usize, (f64, usize)) {
+    let model = model.model();
     let PairBlock {
         first_pair,
         pairs,
@@ -99,13 +174,7 @@ fn contacts_of_block<const ROLLING_VECTORS: bool>(
             let ends = ks.map(|k| pairs[k].map(|s| &kin[s as usize]));
             let side_a = Side::from_rows(ends.map(|[a, _]| a), fields);
             let side_b = Side::from_rows(ends.map(|[_, b]| b), fields);
-            let kind = ends.map(|[a, b]| a.material() * n_mat + b.material());
-            // Usually one material pair throughout: its coefficients once, not four lanes packed.
-            let params = if kind.iter().all(|&q| q == kind[0]) {
-                Coefficients::splat(&dense[kind[0]])
-            } else {
-                Coefficients::gather(kind.map(|q| &dense[q]))
-            };
+            let params = coefficients.of(&ends);
             let mut lanes = HistoryLanes::gather(ks.map(|k| history[k]));
             let mut scratch = sphere_sphere(&side_a, &side_b);
             let frac = scratch.delta_n_m / side_a.radius_m.min(side_b.radius_m);

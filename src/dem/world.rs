@@ -278,9 +278,19 @@ pub struct World {
     index_of_id: Vec<u32>,
     /// Per material pair (row-major), the coefficients the contact stages read.
     dense: Vec<Coefficients>,
+    /// The index in `dense` of the material pair of every sphere pair when all spheres in the layout
+    /// share one material (set at each layout refresh; a sphere's material is fixed at its creation).
+    one_pair_kind: Option<usize>,
     shares: Shares,
     team: Option<Arc<Team>>,
     dirty: bool,
+}
+
+/// The material every included sphere has, if they share one.
+fn one_material<M: Copy + PartialEq>(material: &[M], include: &[bool]) -> Option<M> {
+    let mut included = material.iter().zip(include).filter(|(_, inc)| **inc);
+    let (&first, _) = included.next()?;
+    included.all(|(&m, _)| m == first).then_some(first)
 }
 
 /// Cuts `s` into the given sorted, non-overlapping ranges (gaps between them are skipped).
@@ -327,6 +337,7 @@ impl World {
             include: Vec::new(),
             index_of_id: Vec::new(),
             dense,
+            one_pair_kind: None,
             shares: Shares::default(),
             team: None,
             dirty: true,
@@ -434,6 +445,8 @@ impl World {
                 self.index_of_id[id as usize] = b as u32;
             }
         }
+        self.one_pair_kind = one_material(&self.spheres.material, &self.include)
+            .map(|m| m as usize * (self.table.len() + 1));
         let m = self.neighbors.slots();
         self.balls.resize(m, [0.0; 4]);
         self.kin.resize(m, SideRows::default());
@@ -1022,7 +1035,7 @@ impl World {
         let model = self.config.model;
         let n_mat = self.table.len();
         let dense = &self.dense;
-        let (kin, balls) = (&self.kin, &self.balls);
+        let (kin, balls, one_kind) = (&self.kin, &self.balls, self.one_pair_kind);
         let nl = &mut self.neighbors;
         let phase = &self.shares.phases[parity];
         let pairs = &nl.pairs;
@@ -1044,7 +1057,7 @@ impl World {
         // to the same result, so taking them as they come changes no bit.
         let tallies =
             team.fold_from_both_ends(blocks, &phase.workers, |t: &mut PairTally, block| {
-                let (c, w) = pair_block(block, kin, balls, dense, n_mat, &model, dt);
+                let (c, w) = pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt);
                 t.contacts += c;
                 t.worst = worse(t.worst, w);
             });

@@ -270,6 +270,21 @@ pub struct ContactModel {
 }
 
 impl ContactModel {
+    /// EDEM's Hertz–Mindlin (no slip) with its standard rolling friction: the default model, spelt out
+    /// as a constant so that the pair kernel can be compiled for it alone (`pair_kernel.rs`).
+    pub const EDEM: Self = Self {
+        normal: HertzNormal,
+        tangential: MindlinTangential {
+            coulomb_reference: CoulombReference::ElasticNormalForce,
+        },
+        rolling: RollingModel::Cdt(CdtOptions {
+            omega: RollingOmega::Own,
+            force: RollingForce::Total,
+            lever_arm: LeverArm::ElementRadius,
+            remove_torsion: false,
+        }),
+    };
+
     /// The LIGGGHTS `hertz tangential history rolling_friction cdt` variant (physics.md §0 switches).
     pub fn liggghts() -> Self {
         Self {
