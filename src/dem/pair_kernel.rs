@@ -9,8 +9,8 @@
 
 use crate::dem::contact::lanes::{Batch, LANES, lane, rows, rows_with};
 use crate::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, HistoryLanes, Side, SideRows, sphere_sphere,
-    spheres_touch,
+    Coefficients, ContactHistory, ContactModel, EdemModel, HistoryLanes, ModelSource, Side,
+    SideRows, sphere_sphere, spheres_touch,
 };
 use crate::dem::world::SphereLoad;
 
@@ -108,30 +108,6 @@ impl BatchCoefficients for ByMaterial<'_> {
     }
 }
 
-/// Where the kernel takes its contact model from: a value read at run time, or [`EdemModel`], a
-/// constant whose switches the compiler resolves, leaving one straight path through the stages.
-trait ModelSource: Copy {
-    fn model(self) -> ContactModel;
-}
-
-impl ModelSource for &ContactModel {
-    #[inline(always)]
-    fn model(self) -> ContactModel {
-        *self
-    }
-}
-
-/// The default model, [`ContactModel::EDEM`], known when the kernel is compiled.
-#[derive(Clone, Copy)]
-struct EdemModel;
-
-impl ModelSource for EdemModel {
-    #[inline(always)]
-    fn model(self) -> ContactModel {
-        ContactModel::EDEM
-    }
-}
-
 /// [`pair_block`], adding rolling torque vectors to the loads when `ROLLING_VECTORS`.
 fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: ModelSource>(
     block: PairBlock<'_>,
@@ -154,14 +130,15 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
     let mut touching = [0usize; TOUCH_WINDOW];
     let mut apart = [0usize; TOUCH_WINDOW];
     let fields = model.side_fields();
-    for window in (0..pairs.len()).step_by(TOUCH_WINDOW) {
+    for (w, in_window) in pairs.chunks(TOUCH_WINDOW).enumerate() {
+        let window = w * TOUCH_WINDOW;
         let (mut n, mut m) = (0, 0);
-        let end = pairs.len().min(window + TOUCH_WINDOW);
-        for (k, &[a, b]) in pairs.iter().enumerate().take(end).skip(window) {
+        for (j, &[a, b]) in in_window.iter().enumerate() {
             let touch = spheres_touch(balls[a as usize], balls[b as usize]);
-            // Branch-free: a third of the pairs are apart, in no pattern a predictor could learn.
-            touching[n] = k;
-            apart[m] = k;
+            // Branch-free: a third of the pairs are apart, in no pattern a predictor could learn. n and m
+            // are at most j < TOUCH_WINDOW; the remainder only tells the compiler so (no bounds checks).
+            touching[n % TOUCH_WINDOW] = window + j;
+            apart[m % TOUCH_WINDOW] = window + j;
             n += touch as usize;
             m += !touch as usize;
         }

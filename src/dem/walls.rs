@@ -101,7 +101,9 @@ impl Wall {
     }
 
     /// The contact geometry of a sphere (centre `x`, radius `r`), or `None` when it cannot touch.
-    #[inline]
+    // Always inlined: the wall stage calls it per candidate, and a build of 2026-12-15 (fifth session) that
+    // left `geometry` out of line made gather and walls about 1.2 ns per sphere-step slower.
+    #[inline(always)]
     pub fn touch(&self, x: DVec3, r: f64) -> Option<WallTouch> {
         if !self.active {
             return None;
@@ -109,7 +111,7 @@ impl Wall {
         self.geometry(x, r)
     }
 
-    #[inline]
+    #[inline(always)]
     fn geometry(&self, x: DVec3, r: f64) -> Option<WallTouch> {
         match self.shape {
             WallShape::Plane { point, normal } => {

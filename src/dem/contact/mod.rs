@@ -352,6 +352,32 @@ impl ContactModel {
     }
 }
 
+/// Where a kernel takes its contact model from: a value read at run time, or [`EdemModel`], a constant
+/// whose switches the compiler resolves, leaving one straight path through the stages (the pair kernel
+/// and the wall stage have a copy for each).
+pub(crate) trait ModelSource: Copy {
+    /// The model.
+    fn model(self) -> ContactModel;
+}
+
+impl ModelSource for &ContactModel {
+    #[inline(always)]
+    fn model(self) -> ContactModel {
+        *self
+    }
+}
+
+/// The default model, [`ContactModel::EDEM`], known when a kernel is compiled.
+#[derive(Clone, Copy)]
+pub(crate) struct EdemModel;
+
+impl ModelSource for EdemModel {
+    #[inline(always)]
+    fn model(self) -> ContactModel {
+        ContactModel::EDEM
+    }
+}
+
 /// One side of a contact in the stages' number type.
 #[derive(Clone, Copy, Debug)]
 pub struct Side<T> {
