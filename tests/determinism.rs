@@ -19,35 +19,49 @@ fn world(renumber: bool) -> World {
 /// The scene of [`world`], with or without the clumps (all lone spheres then), and with or without the
 /// fused body phase of lone-sphere worlds.
 fn scene(renumber: bool, clumps: bool, fused: bool) -> World {
+    scene_of(renumber, clumps, fused, false)
+}
+
+/// [`scene`]; with `twin_coal`, every other body is of a second material with the same properties as
+/// the coal, so that the pair kernel takes its coefficients contact by contact from the materials
+/// instead of once for the one material pair.
+fn scene_of(renumber: bool, clumps: bool, fused: bool, twin_coal: bool) -> World {
     let mut table = PairTable::default();
-    let coal = table.add_material(Material {
+    let coal_material = Material {
         poisson: 0.3,
         shear_modulus_pa: 2e7,
         density_kg_m3: 1500.0,
-    });
+    };
+    let coal = table.add_material(coal_material);
     let steel = table.add_material(Material {
         poisson: 0.29,
         shear_modulus_pa: 8e8,
         density_kg_m3: 7800.0,
     });
-    table.set_interaction(
-        coal,
-        coal,
-        &Interaction {
-            restitution: 0.64,
-            static_friction: 0.53,
-            rolling_friction: 0.048,
-        },
-    );
-    table.set_interaction(
-        coal,
-        steel,
-        &Interaction {
-            restitution: 0.65,
-            static_friction: 0.38,
-            rolling_friction: 0.03,
-        },
-    );
+    let twin = if twin_coal {
+        table.add_material(coal_material)
+    } else {
+        coal
+    };
+    let coal_coal = Interaction {
+        restitution: 0.64,
+        static_friction: 0.53,
+        rolling_friction: 0.048,
+    };
+    let coal_steel = Interaction {
+        restitution: 0.65,
+        static_friction: 0.38,
+        rolling_friction: 0.03,
+    };
+    for (a, b, i) in [
+        (coal, coal, &coal_coal),
+        (coal, twin, &coal_coal),
+        (twin, twin, &coal_coal),
+        (coal, steel, &coal_steel),
+        (twin, steel, &coal_steel),
+    ] {
+        table.set_interaction(a, b, i);
+    }
     let mut w = World::new(
         table,
         WorldConfig {
@@ -122,7 +136,7 @@ fn scene(renumber: bool, clumps: bool, fused: bool) -> World {
             mass_properties: mp,
             radii_m: radii,
             density_kg_m3: 1500.0,
-            material: coal,
+            material: if k % 2 == 1 { twin } else { coal },
             position: pos,
             orientation,
             velocity,
@@ -342,4 +356,27 @@ fn run_steps_until_stops_where_stepping_would() {
     assert_eq!(run.run_steps_until(5000, &stop), expected);
     assert!(run.kicks_folded() > 0);
     assert_eq!(state_hash(&run), state_hash(&stepped));
+}
+
+/// Two materials with the same properties give the bits of one: the pair kernel's copy that packs the
+/// coefficients once for a world of one material pair, and its copy that looks them up by each contact's
+/// materials, read the same numbers (this fails if either takes another material pair's coefficients).
+#[test]
+fn one_material_pair_and_twin_materials_give_the_same_bits() {
+    let run = |twin: bool| {
+        let mut w = scene_of(true, true, true, twin);
+        let mut pair_contacts = 0;
+        for _ in 0..3000 {
+            w.step();
+            pair_contacts = pair_contacts.max(w.last_pair_contacts);
+        }
+        (state_hash(&w), pair_contacts)
+    };
+    let (one, contacts) = run(false);
+    let (twins, _) = run(true);
+    assert!(
+        contacts > 20,
+        "the scene must press bodies together: {contacts} pair contacts"
+    );
+    assert_eq!(one, twins);
 }

@@ -600,3 +600,14 @@ pub fn sphere_wall_with_normal(
         ..Default::default()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pair kernel's copy for the default model is compiled from this constant.
+    #[test]
+    fn the_edem_constant_is_the_default_model() {
+        assert_eq!(ContactModel::EDEM, ContactModel::default());
+    }
+}
