@@ -60,17 +60,19 @@ pub(crate) struct BodyForcing {
     pub(crate) dt_s: f64,
 }
 
-/// One body's state as [`BodyForcing::total`] reads it.
+/// One body's state as [`BodyForcing::total`] reads it. What only the rolling limiter reads is borrowed
+/// from the body arrays: given by value, it was copied to the stack for every body of the fused pass
+/// whether a limiter was set or not.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct BodyState {
+pub(crate) struct BodyState<'a> {
     /// ω, rad/s.
-    pub(crate) omega: DVec3,
+    pub(crate) omega: &'a DVec3,
     /// ω̂ as the step's contacts read it (zero for ω = 0): the direction of the rolling sizes.
     pub(crate) omega_unit: DVec3,
     /// Orientation (body to world).
-    pub(crate) quat: DQuat,
+    pub(crate) quat: &'a DQuat,
     /// Principal moments of inertia, kg·m².
-    pub(crate) inertia_kg_m2: DVec3,
+    pub(crate) inertia_kg_m2: &'a DVec3,
     /// Mass, kg.
     pub(crate) mass_kg: f64,
     /// Force applied from outside the contacts, N.
@@ -81,7 +83,7 @@ impl BodyForcing {
     /// Force F = ΣF_contact + m g + F_applied (N) and torque T = ΣT_contact + T_roll (N·m), with
     /// T_roll = ΣT_roll,vector + (Σ size) ω̂ through the limiter when one is set.
     #[inline(always)]
-    pub(crate) fn total(&self, sums: LoadSums, body: &BodyState) -> (DVec3, DVec3) {
+    pub(crate) fn total(&self, sums: LoadSums, body: &BodyState<'_>) -> (DVec3, DVec3) {
         let mut roll = sums.roll + body.omega_unit * sums.roll_size;
         if let Some(lim) = self.limiter {
             roll = limit_rolling(
@@ -104,7 +106,7 @@ impl BodyForcing {
     pub(crate) fn total_and_kick(
         &self,
         sums: LoadSums,
-        body: &BodyState,
+        body: &BodyState<'_>,
         (v, l): (&mut DVec3, &mut DVec3),
         inv_mass: f64,
         h: f64,
@@ -133,9 +135,9 @@ pub(crate) fn half_kick(
 /// component along ω̂ never larger than I_eff |ω| / dt, so one step cannot reverse the spin.
 fn limit_rolling(
     roll: DVec3,
-    omega: DVec3,
-    quat: DQuat,
-    inertia: DVec3,
+    &omega: &DVec3,
+    &quat: &DQuat,
+    &inertia: &DVec3,
     dt: f64,
     lim: RollingLimiter,
 ) -> DVec3 {

@@ -732,10 +732,10 @@ impl World {
                         x[k],
                     );
                     let body = BodyState {
-                        omega: w[k],
+                        omega: &w[k],
                         omega_unit: wu[k],
-                        quat: q[k],
-                        inertia_kg_m2: inertia_kg_m2[b],
+                        quat: &q[k],
+                        inertia_kg_m2: &inertia_kg_m2[b],
                         mass_kg: mass_kg[b],
                         applied_force: applied_force[b],
                     };
@@ -949,10 +949,10 @@ impl World {
                         let mut sums = LoadSums::default();
                         sums.add(&load[k], sx[k] - x[k]);
                         let body = BodyState {
-                            omega: w[k],
+                            omega: &w[k],
                             omega_unit: wu[k],
-                            quat: quat[k],
-                            inertia_kg_m2: inertia_kg_m2[k],
+                            quat: &quat[k],
+                            inertia_kg_m2: &inertia_kg_m2[k],
                             mass_kg: mass_kg[k],
                             applied_force: applied_force[k],
                         };
@@ -1123,10 +1123,10 @@ impl World {
                     pos[b],
                 );
                 let body = BodyState {
-                    omega: w[k],
+                    omega: &w[k],
                     omega_unit: omega_unit[b],
-                    quat: quat[b],
-                    inertia_kg_m2: inertia_kg_m2[b],
+                    quat: &quat[b],
+                    inertia_kg_m2: &inertia_kg_m2[b],
                     mass_kg: mass_kg[b],
                     applied_force: applied_force[b],
                 };
