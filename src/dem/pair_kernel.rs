@@ -5,7 +5,8 @@
 //! by one in pair order. Each lane does the scalar IEEE operations of a single contact, so a contact's
 //! forces do not depend on which batch it falls in, and the sums are those of a one-pair-at-a-time loop:
 //! the result is the same for any thread count and batching (`tests/contact_batch.rs`,
-//! `tests/determinism.rs`).
+//! `tests/determinism.rs`). The kernel is compiled several times over (`pair_block`): for the default
+//! contact model as a constant, with one material pair or several, and for any other model.
 
 use crate::dem::contact::lanes::{Batch, LANES, lane, rows, rows_with};
 use crate::dem::contact::{
@@ -52,9 +53,11 @@ pub(crate) fn pair_block(
     model: &ContactModel,
     dt: f64,
 ) -> (usize, (f64, usize)) {
-    // Two copies of the kernel: one where nothing of the rolling torque vectors is kept. With a run-time
-    // test in one copy, the vectors stayed live through every batch and the pair phase took 5 ns per
-    // sphere-step more (bench, one thread, 2026-12-15).
+    // Copies of the kernel. For the default model, whose switches the compiler then resolves, with the
+    // coefficients packed once per block when there is one material pair: pairs 44.1-46.0 -> 41.3-43.3 ns
+    // per sphere-step (bench, one thread, 2026-12-15, fifth session). For other models, one where nothing
+    // of the rolling torque vectors is kept: with a run-time test in one copy, the vectors stayed live
+    // through every batch and the pair phase took 5 ns per sphere-step more (fourth session).
     let by_material = ByMaterial { dense, n_mat };
     match (*model == ContactModel::EDEM, one_kind) {
         (true, Some(kind)) => {
