@@ -37,6 +37,16 @@ impl LoadSums {
         sums
     }
 
+    /// Adds the load of a sphere centred on its body (a lone sphere): [`LoadSums::add`] with a zero arm,
+    /// whose arm × F adds a zero to the torque.
+    #[inline(always)]
+    pub(crate) fn add_at_centre(&mut self, load: &SphereLoad) {
+        self.roll += load.roll.vector();
+        self.roll_size += load.torque.0[3];
+        self.force += load.force.vector();
+        self.torque += load.torque.vector();
+    }
+
     /// Adds one sphere's load; `arm_m` = sphere centre − body centre, so the force adds arm × F to the
     /// torque about the body centre.
     #[inline(always)]

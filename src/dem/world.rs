@@ -947,7 +947,7 @@ impl World {
                     // ω = L/I would be overwritten below unread, so it is not formed.
                     let (f, t) = if pending_kick {
                         let mut sums = LoadSums::default();
-                        sums.add(&load[k], sx[k] - x[k]);
+                        sums.add_at_centre(&load[k]);
                         let body = BodyState {
                             omega: &w[k],
                             omega_unit: wu[k],
