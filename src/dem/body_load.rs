@@ -38,10 +38,13 @@ impl LoadSums {
     }
 
     /// Adds the load of a sphere centred on its body (a lone sphere): [`LoadSums::add`] with a zero arm,
-    /// whose arm × F adds a zero to the torque.
+    /// whose arm × F adds a zero to the torque; the rolling-vector row only when the model gives such
+    /// vectors (otherwise it holds zeros).
     #[inline(always)]
-    pub(crate) fn add_at_centre(&mut self, load: &SphereLoad) {
-        self.roll += load.roll.vector();
+    pub(crate) fn add_at_centre(&mut self, load: &SphereLoad, rolling_vectors: bool) {
+        if rolling_vectors {
+            self.roll += load.roll.vector();
+        }
         self.roll_size += load.torque.0[3];
         self.force += load.force.vector();
         self.torque += load.torque.vector();

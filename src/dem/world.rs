@@ -869,6 +869,7 @@ impl World {
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let forcing = self.forcing();
+        let rolling_vectors = self.config.model.rolling_vectors();
         let nl = &self.neighbors;
         let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
@@ -947,7 +948,7 @@ impl World {
                     // ω = L/I would be overwritten below unread, so it is not formed.
                     let (f, t) = if pending_kick {
                         let mut sums = LoadSums::default();
-                        sums.add_at_centre(&load[k]);
+                        sums.add_at_centre(&load[k], rolling_vectors);
                         let body = BodyState {
                             omega: &w[k],
                             omega_unit: wu[k],
