@@ -943,6 +943,9 @@ impl World {
                 let (radius_m, mass_kg) = (&radius_m[shared.clone()], &mass_kg[shared.clone()]);
                 let (material, pos_at_build) = (&material[shared.clone()], &pos_at_build[shared]);
                 for k in 0..n {
+                    // The state in locals, loaded and stored once: through the slices, the two half
+                    // kicks stored v and L and loaded them back (measured 2026-12-15, fifth session).
+                    let (mut xk, mut vk, mut lk) = (x[k], v[k], l[k]);
                     // The last step's summation and second half kick, as `accumulate_and_kick` does
                     // them for a lone sphere (arm zero: the sphere centre is the body centre); its
                     // ω = L/I would be overwritten below unread, so it is not formed.
@@ -957,28 +960,29 @@ impl World {
                             mass_kg: mass_kg[k],
                             applied_force: applied_force[k],
                         };
-                        forcing.total_and_kick(sums, &body, (&mut v[k], &mut l[k]), inv_mass[k], h)
+                        forcing.total_and_kick(sums, &body, (&mut vk, &mut lk), inv_mass[k], h)
                     } else {
                         (force[k], torque[k])
                     };
-                    kick_drift((&mut x[k], &mut v[k], &mut l[k]), f, t, inv_mass[k], h, dt);
+                    kick_drift((&mut xk, &mut vk, &mut lk), f, t, inv_mass[k], h, dt);
                     // A lone sphere is isotropic: ω = L/I, as in `kick_drift_place`.
-                    w[k] = l[k] * inv_inertia[k].x;
-                    wu[k] = unit_or_zero(w[k]);
-                    sx[k] = x[k];
-                    sv[k] = v[k];
+                    let wk = lk * inv_inertia[k].x;
+                    let wuk = unit_or_zero(wk);
+                    (x[k], v[k], l[k], w[k], wu[k]) = (xk, vk, lk, wk, wuk);
+                    sx[k] = xk;
+                    sv[k] = vk;
                     let side = ContactSide {
-                        pos: x[k],
-                        vel: v[k],
-                        omega: w[k],
-                        omega_unit: wu[k],
+                        pos: xk,
+                        vel: vk,
+                        omega: wk,
+                        omega_unit: wuk,
                         radius_m: radius_m[k],
                         body_mass_kg: mass_kg[k],
-                        body_com: x[k],
+                        body_com: xk,
                     };
                     let m = material[k] as usize;
                     write_slot(&mut kin[k], &mut balls[k], &side, m);
-                    moved |= (x[k] - pos_at_build[k]).length_squared() > limit_sq;
+                    moved |= (xk - pos_at_build[k]).length_squared() > limit_sq;
                     contacts += stage.slot_load(a0 + k, &side, m, (next, c0), &mut load[k]);
                 }
                 (contacts, moved)
