@@ -146,6 +146,10 @@ pub(crate) fn half_kick(
 
 /// No-overshoot limiter (physics.md §5, recommendation 1): no rolling torque below the dead band, and the
 /// component along ω̂ never larger than I_eff |ω| / dt, so one step cannot reverse the spin.
+///
+/// Inlined although it is off by default: called out of line, its by-value arguments kept ΣT_roll on the
+/// stack for every body of the fused pass (gather and walls about 0.8 ns per sphere-step slower).
+#[inline(always)]
 fn limit_rolling(
     roll: DVec3,
     &omega: &DVec3,
