@@ -70,7 +70,10 @@ impl<'a> WallStage<'a> {
             *load = SphereLoad::default();
             return 0;
         }
-        self.candidates(candidates, side, material, next, load)
+        // A copy for the out-of-line call: with `side` itself passed, the fused pass built every slot's
+        // side on the stack, wall candidates or not (13 stores per sphere; 2026-12-15, fifth session).
+        let side = *side;
+        self.candidates(candidates, &side, material, next, load)
     }
 
     /// The candidates' contacts, out of line so that the gather and the fused phase share one copy: with
