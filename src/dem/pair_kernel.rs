@@ -152,8 +152,12 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
             let ks: [usize; LANES] =
                 std::array::from_fn(|l| batch.get(l).copied().unwrap_or(batch[0]));
             let ends = ks.map(|k| pairs[k].map(|s| &kin[s as usize]));
-            let side_a = Side::from_rows(ends.map(|[a, _]| a), fields);
-            let side_b = Side::from_rows(ends.map(|[_, b]| b), fields);
+            // The two sides' rows picked out by hand: `ends.map(|[a, _]| a)` was left an out-of-line
+            // call in this large function, with the eight row addresses passed through the stack
+            // (2026-12-15, fifth session). A compile error if LANES is not 4.
+            let [e0, e1, e2, e3] = ends;
+            let side_a = Side::from_rows([e0[0], e1[0], e2[0], e3[0]], fields);
+            let side_b = Side::from_rows([e0[1], e1[1], e2[1], e3[1]], fields);
             let params = coefficients.of(&ends);
             let mut lanes = HistoryLanes::gather(ks.map(|k| history[k]));
             let mut scratch = sphere_sphere(&side_a, &side_b);
