@@ -1022,20 +1022,17 @@ impl World {
         );
         self.last_wall_contacts = wall_contacts;
 
-        let mut contacts = 0;
-        let mut worst = (0.0, usize::MAX);
+        let mut tally = PairTally::default();
         for parity in 0..2 {
-            let (c, w) = self.pair_phase(team, parity);
-            contacts += c;
-            worst = worse(worst, w);
+            tally.add(self.pair_phase(team, parity));
         }
-        self.last_pair_contacts = contacts;
-        self.worst_pair_overlap = worst;
+        self.last_pair_contacts = tally.contacts;
+        self.worst_pair_overlap = tally.worst;
         self.times.pairs += t1.elapsed();
     }
 
     /// Sphere–sphere contacts of the even (`parity` 0) or odd blocks, summed straight into the slot loads.
-    fn pair_phase(&mut self, team: &Team, parity: usize) -> (usize, (f64, usize)) {
+    fn pair_phase(&mut self, team: &Team, parity: usize) -> PairTally {
         let dt = self.config.dt_s;
         let model = self.config.model;
         let n_mat = self.table.len();
@@ -1062,13 +1059,14 @@ impl World {
         // to the same result, so taking them as they come changes no bit.
         let tallies =
             team.fold_from_both_ends(blocks, &phase.workers, |t: &mut PairTally, block| {
-                let (c, w) = pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt);
-                t.contacts += c;
-                t.worst = worse(t.worst, w);
+                t.add(pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt).into());
             });
-        tallies.iter().fold((0, (0.0, usize::MAX)), |(c, w), t| {
-            (c + t.contacts, worse(w, t.worst))
-        })
+        tallies
+            .into_iter()
+            .fold(PairTally::default(), |mut sum, t| {
+                sum.add(t);
+                sum
+            })
     }
 
     /// Sums contact loads onto bodies in a fixed order, adds gravity and applied forces, applies the
@@ -1190,8 +1188,9 @@ fn inverse_inertia_in_world(a: DMat3, inv_inertia: DVec3) -> DMat3 {
     scaled * a.transpose()
 }
 
-/// The larger overlap fraction; equal fractions go to the lower pair index (deterministic reductions).
-/// One worker's share of a pair phase's results: contacts, and the worst overlap fraction with its pair.
+/// Pair-phase results (of a block, a worker, a phase or a step): contacts, and the worst overlap
+/// fraction with its pair (`usize::MAX` when no pair touches). Both combine in any order to the same
+/// result, which lets the workers of a pair phase take blocks as they come.
 #[derive(Clone, Copy, Debug)]
 struct PairTally {
     contacts: usize,
@@ -1207,6 +1206,22 @@ impl Default for PairTally {
     }
 }
 
+impl PairTally {
+    /// Adds another tally.
+    fn add(&mut self, other: PairTally) {
+        self.contacts += other.contacts;
+        self.worst = worse(self.worst, other.worst);
+    }
+}
+
+/// A block's result as `pair_block` returns it: (contacts, worst overlap).
+impl From<(usize, (f64, usize))> for PairTally {
+    fn from((contacts, worst): (usize, (f64, usize))) -> Self {
+        Self { contacts, worst }
+    }
+}
+
+/// The larger overlap fraction; equal fractions go to the lower pair index (deterministic reductions).
 fn worse(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
     if a.0 > b.0 || (a.0 == b.0 && a.1 <= b.1) {
         a

@@ -354,7 +354,7 @@ impl ContactModel {
 
 /// Where a kernel takes its contact model from: a value read at run time, or [`EdemModel`], a constant
 /// whose switches the compiler resolves, leaving one straight path through the stages (the pair kernel
-/// and the wall stage have a copy for each).
+/// has a copy for each; a wall-stage copy measured slower, `src/dem/README.md`).
 pub(crate) trait ModelSource: Copy {
     /// The model.
     fn model(self) -> ContactModel;
