@@ -11,7 +11,7 @@
 use crate::dem::contact::lanes::{Batch, LANES, lane, rows, rows_with};
 use crate::dem::contact::{
     Coefficients, ContactHistory, ContactModel, EdemModel, HistoryLanes, ModelSource, Side,
-    SideRows, sphere_sphere, spheres_touch,
+    SideRows, sphere_sphere, spheres_touch, spheres_touch_lanes,
 };
 use crate::dem::world::SphereLoad;
 
@@ -136,14 +136,32 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
     for (w, in_window) in pairs.chunks(TOUCH_WINDOW).enumerate() {
         let window = w * TOUCH_WINDOW;
         let (mut n, mut m) = (0, 0);
-        for (j, &[a, b]) in in_window.iter().enumerate() {
-            let touch = spheres_touch(balls[a as usize], balls[b as usize]);
-            // Branch-free: a third of the pairs are apart, in no pattern a predictor could learn. n and m
-            // are at most j < TOUCH_WINDOW; the remainder only tells the compiler so (no bounds checks).
+        // Branch-free: a third of the pairs are apart, in no pattern a predictor could learn. n and m
+        // are at most j < TOUCH_WINDOW; the remainder only tells the compiler so (no bounds checks).
+        let mut sort = |j: usize, touch: bool| {
             touching[n % TOUCH_WINDOW] = window + j;
             apart[m % TOUCH_WINDOW] = window + j;
             n += touch as usize;
             m += !touch as usize;
+        };
+        let mut quads = in_window.chunks_exact(LANES);
+        for (q, quad) in quads.by_ref().enumerate() {
+            let [p0, p1, p2, p3] = [quad[0], quad[1], quad[2], quad[3]];
+            let ball = |s: u32| balls[s as usize];
+            let bits = spheres_touch_lanes(
+                [ball(p0[0]), ball(p1[0]), ball(p2[0]), ball(p3[0])],
+                [ball(p0[1]), ball(p1[1]), ball(p2[1]), ball(p3[1])],
+            );
+            for l in 0..LANES {
+                sort(q * LANES + l, bits >> l & 1 == 1);
+            }
+        }
+        let done = in_window.len() - quads.remainder().len();
+        for (j, &[a, b]) in quads.remainder().iter().enumerate() {
+            sort(
+                done + j,
+                spheres_touch(balls[a as usize], balls[b as usize]),
+            );
         }
         for &k in &apart[..m] {
             history[k] = ContactHistory::default();

@@ -20,6 +20,7 @@ pub use tangential::{CoulombReference, MindlinTangential};
 
 use crate::dem::mixing::PairParams;
 use lanes::{Batch, LANES, Real, Row, Vec3, columns, gather};
+use wide::{CmpLt, CmpNe};
 
 /// The state of one side of a contact, as the geometry stage needs it.
 #[derive(Clone, Copy, Debug)]
@@ -220,10 +221,22 @@ impl HistoryLanes<Batch> {
     }
 }
 
-/// ω/|ω|, zero for ω = 0 (the CDT torque direction of the EDEM variant).
-#[inline]
+/// ω/|ω|, zero for ω = 0 (the CDT torque direction of the EDEM variant): [`unit_or_zero_lanes`] of
+/// one vector, its three quotients in one packed division.
+///
+/// Why packed: this runs once per body and step, and as three scalar divisions after the square root
+/// it kept the divider busy long enough that the fused pass of lone spheres stalled on it (about a
+/// third of that pass's samples, 2026-12-15, sixth session). Each lane is the IEEE quotient of the
+/// scalar code, so the bits are the same.
+#[inline(always)]
 pub fn unit_or_zero(omega: DVec3) -> DVec3 {
-    unit_or_zero_lanes(Vec3::from(omega)).into()
+    let norm_sq = Vec3::from(omega).length_squared();
+    if norm_sq == 0.0 {
+        return DVec3::ZERO;
+    }
+    let [x, y, z, _] =
+        (Batch::new([omega.x, omega.y, omega.z, 0.0]) / Batch::splat(norm_sq.sqrt())).to_array();
+    DVec3::new(x, y, z)
 }
 
 /// [`unit_or_zero`] lane by lane.
@@ -501,6 +514,19 @@ pub fn spheres_touch(i: [f64; 4], j: [f64; 4]) -> bool {
     (dist_sq < sum_r * sum_r) & (dist_sq != 0.0)
 }
 
+/// [`spheres_touch`] for [`LANES`] pairs at once, as bits: bit `l` is set when pair `l` touches. Each
+/// lane does the scalar test's IEEE operations in its order, so the bits are the scalar answers.
+#[inline(always)]
+pub fn spheres_touch_lanes(i: [[f64; 4]; LANES], j: [[f64; 4]; LANES]) -> u32 {
+    let [xi, yi, zi, ri] = lanes::transpose(i.map(Batch::new));
+    let [xj, yj, zj, rj] = lanes::transpose(j.map(Batch::new));
+    let (dx, dy, dz) = (xi - xj, yi - yj, zi - zj);
+    let sum_r = ri + rj;
+    let dist_sq = dx * dx + dy * dy + dz * dz;
+    let touch = dist_sq.cmp_lt(sum_r * sum_r) & dist_sq.cmp_ne(Batch::splat(0.0));
+    touch.move_mask() as u32
+}
+
 /// Geometry stage for two overlapping spheres (see [`spheres_touch`]):
 ///
 /// d = x_i − x_j, δn = R_i + R_j − |d|, en = d/|d|, c = R − δn/2,
@@ -604,6 +630,39 @@ pub fn sphere_wall_with_normal(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The batched touch test answers as the scalar one, lane by lane, also at the edges: spheres just
+    /// touching, just apart, at exactly R_i + R_j, at the same point, and with a NaN coordinate.
+    #[test]
+    fn batched_touch_test_is_the_scalar_test_lane_by_lane() {
+        let r = 0.006;
+        let i = [0.1, -0.2, 0.3, r];
+        let at = |dx: f64| [0.1 + dx, -0.2, 0.3, r];
+        let js = [
+            at(2.0 * r * (1.0 - 1e-12)),
+            at(2.0 * r * (1.0 + 1e-12)),
+            at(2.0 * r),
+            at(0.0),
+            [f64::NAN, -0.2, 0.3, r],
+            at(0.5 * r),
+            [0.1, -0.2 + 1.5 * r, 0.3 + 1.5 * r, r],
+            [0.1, -0.2, 0.3 - 0.7 * r, 0.5 * r],
+        ];
+        for group in js.chunks(LANES) {
+            let j: [[f64; 4]; LANES] = std::array::from_fn(|l| group[l]);
+            let bits = spheres_touch_lanes([i; LANES], j);
+            for (l, jl) in j.iter().enumerate() {
+                assert_eq!(
+                    bits >> l & 1 == 1,
+                    spheres_touch(i, *jl),
+                    "lane {l}: {jl:?}"
+                );
+            }
+        }
+        // The cases above hold both answers, so the comparison could fail either way.
+        let answers: Vec<bool> = js.iter().map(|&j| spheres_touch(i, j)).collect();
+        assert!(answers.contains(&true) && answers.contains(&false));
+    }
 
     /// The pair kernel's copy for the default model is compiled from this constant.
     #[test]
