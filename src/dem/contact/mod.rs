@@ -632,35 +632,34 @@ mod tests {
     use super::*;
 
     /// The batched touch test answers as the scalar one, lane by lane, also at the edges: spheres just
-    /// touching, just apart, at exactly R_i + R_j, at the same point, and with a NaN coordinate.
+    /// touching, just apart, at exactly R_i + R_j (binary fractions, so the distance is exact), at the
+    /// same point, and with a NaN coordinate.
     #[test]
     fn batched_touch_test_is_the_scalar_test_lane_by_lane() {
         let r = 0.006;
         let i = [0.1, -0.2, 0.3, r];
         let at = |dx: f64| [0.1 + dx, -0.2, 0.3, r];
-        let js = [
-            at(2.0 * r * (1.0 - 1e-12)),
-            at(2.0 * r * (1.0 + 1e-12)),
-            at(2.0 * r),
-            at(0.0),
-            [f64::NAN, -0.2, 0.3, r],
-            at(0.5 * r),
-            [0.1, -0.2 + 1.5 * r, 0.3 + 1.5 * r, r],
-            [0.1, -0.2, 0.3 - 0.7 * r, 0.5 * r],
+        let cases = [
+            (i, at(2.0 * r * (1.0 - 1e-12))),
+            (i, at(2.0 * r * (1.0 + 1e-12))),
+            ([0.0, 0.0, 0.0, 0.25], [0.5, 0.0, 0.0, 0.25]),
+            (i, at(0.0)),
+            (i, [f64::NAN, -0.2, 0.3, r]),
+            (i, at(0.5 * r)),
+            (i, [0.1, -0.2 + 1.5 * r, 0.3 + 1.5 * r, r]),
+            (i, [0.1, -0.2, 0.3 - 0.7 * r, 0.5 * r]),
         ];
-        for group in js.chunks(LANES) {
-            let j: [[f64; 4]; LANES] = std::array::from_fn(|l| group[l]);
-            let bits = spheres_touch_lanes([i; LANES], j);
-            for (l, jl) in j.iter().enumerate() {
-                assert_eq!(
-                    bits >> l & 1 == 1,
-                    spheres_touch(i, *jl),
-                    "lane {l}: {jl:?}"
-                );
+        for group in cases.chunks(LANES) {
+            let i: [[f64; 4]; LANES] = std::array::from_fn(|l| group[l].0);
+            let j: [[f64; 4]; LANES] = std::array::from_fn(|l| group[l].1);
+            let bits = spheres_touch_lanes(i, j);
+            for l in 0..LANES {
+                let scalar = spheres_touch(i[l], j[l]);
+                assert_eq!(bits >> l & 1 == 1, scalar, "lane {l}: {:?}", group[l]);
             }
         }
-        // The cases above hold both answers, so the comparison could fail either way.
-        let answers: Vec<bool> = js.iter().map(|&j| spheres_touch(i, j)).collect();
+        // The cases hold both answers, so the comparison could fail either way.
+        let answers: Vec<bool> = cases.iter().map(|&(i, j)| spheres_touch(i, j)).collect();
         assert!(answers.contains(&true) && answers.contains(&false));
     }
 
