@@ -12,13 +12,13 @@
 //! History is keyed by sphere identity (sphere pair, or sphere and wall), so a merge walk over sorted keys
 //! carries it over when the slots change (no hash lookups in the hot loop). A pair's history is seen from
 //! the sphere in its lower slot; when a rebuild swaps which sphere that is, the carried history is turned
-//! round (`ContactHistory::seen_from_other_side`).
+//! round: both springs change sign (`carry_history`).
 
 use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::dem::bodies::Spheres;
-use crate::dem::contact::ContactHistory;
+use crate::dem::contact::HistoryColumns;
 use crate::dem::walls::Wall;
 
 /// Smallest block, in slots (fixed, so the blocks never depend on the thread count).
@@ -36,7 +36,7 @@ pub struct NeighborList {
     /// The same pairs as sphere indices (smaller first).
     pub pair_spheres: Vec<[u32; 2]>,
     /// History of each pair, aligned with `pairs`.
-    pub history: Vec<ContactHistory>,
+    pub history: HistoryColumns,
     /// `pairs[row_start[a]..row_start[a + 1]]` start at slot a.
     pub row_start: Vec<u32>,
     /// Block boundaries in slot space: block k is `blocks[k]..blocks[k + 1]`.
@@ -46,7 +46,7 @@ pub struct NeighborList {
     /// `wall_pairs[wall_row_start[a]..wall_row_start[a + 1]]` belong to slot a.
     pub wall_row_start: Vec<u32>,
     /// History of each wall candidate, aligned with `wall_pairs`.
-    pub wall_history: Vec<ContactHistory>,
+    pub wall_history: HistoryColumns,
     /// Sphere centres at the last build, by slot, m.
     pub pos_at_build: Vec<DVec3>,
     /// Wall reference points at the last build, m.
@@ -276,11 +276,11 @@ impl NeighborList {
                 .iter()
                 .map(|p| [id(sphere_of_slot[p[0] as usize]), p[1]]),
         );
-        self.history = carry_history(
+        self.history = carry_columns(
             (&self.pair_keys, &self.pair_flipped, &self.history),
             (&pair_keys, &pair_flipped),
         );
-        self.wall_history = carry_history(
+        self.wall_history = carry_columns(
             (&self.wall_keys, &[], &self.wall_history),
             (&wall_keys, &[]),
         );
@@ -375,15 +375,31 @@ fn sorted_keys(keys: impl Iterator<Item = [u32; 2]>) -> Vec<Key> {
     v
 }
 
-/// Merge walk over two sorted key lists: persisting keys keep their history (turned round when the
-/// orientation flag differs; an empty flag list means never flipped), new ones start at zero. Returns the
-/// history aligned with the new list's positions.
-fn carry_history(
-    (old_keys, old_flipped, old_history): (&[Key], &[bool], &[ContactHistory]),
+/// [`carry_history`] for each column; the rolling spring's only where it has one.
+fn carry_columns(
+    (old_keys, old_flipped, old): (&[Key], &[bool], &HistoryColumns),
+    new: (&[Key], &[bool]),
+) -> HistoryColumns {
+    let roll = &old.roll_torque_nm;
+    HistoryColumns {
+        shear_m: carry_history((old_keys, old_flipped, &old.shear_m), new),
+        roll_torque_nm: if roll.is_empty() {
+            Vec::new()
+        } else {
+            carry_history((old_keys, old_flipped, roll), new)
+        },
+    }
+}
+
+/// Merge walk over two sorted key lists: persisting keys keep their history (turned round, −h, when the
+/// orientation flag differs: both springs change sign when i and j swap; an empty flag list means never
+/// flipped), new ones start at zero. Returns the history aligned with the new list's positions.
+fn carry_history<H: Copy + Default + std::ops::Neg<Output = H>>(
+    (old_keys, old_flipped, old_history): (&[Key], &[bool], &[H]),
     (new_keys, new_flipped): (&[Key], &[bool]),
-) -> Vec<ContactHistory> {
+) -> Vec<H> {
     let flipped = |flags: &[bool], pos: u32| flags.get(pos as usize).copied().unwrap_or(false);
-    let mut out = vec![ContactHistory::default(); new_keys.len()];
+    let mut out = vec![H::default(); new_keys.len()];
     let mut k = 0;
     for &(key, pos) in new_keys {
         while k < old_keys.len() && old_keys[k].0 < key {
@@ -397,7 +413,7 @@ fn carry_history(
             {
                 *h
             } else {
-                h.seen_from_other_side()
+                -*h
             };
         }
     }
@@ -410,22 +426,11 @@ mod tests {
 
     #[test]
     fn history_survives_a_rebuild_by_pair_identity() {
-        let h = |x: f64| ContactHistory {
-            shear_m: DVec3::splat(x),
-            ..Default::default()
-        };
+        let h = DVec3::splat;
         let old = sorted_keys([[0, 3], [0, 1], [2, 5]].into_iter());
         let new = sorted_keys([[2, 5], [0, 2], [1, 4], [0, 3]].into_iter());
         let carried = carry_history((&old, &[], &[h(2.0), h(1.0), h(3.0)]), (&new, &[]));
-        assert_eq!(
-            carried,
-            vec![
-                h(3.0),
-                ContactHistory::default(),
-                ContactHistory::default(),
-                h(2.0)
-            ]
-        );
+        assert_eq!(carried, vec![h(3.0), DVec3::ZERO, DVec3::ZERO, h(2.0)]);
         // Pair [2, 5] had sphere 5 in its lower slot and now has sphere 2 there: its spring turns round.
         let turned = carry_history(
             (&old, &[false, false, true], &[h(2.0), h(1.0), h(3.0)]),

@@ -8,10 +8,12 @@
 //! `tests/determinism.rs`). The kernel is compiled several times over (`pair_block`): for the default
 //! contact model as a constant, with one material pair or several, and for any other model.
 
-use crate::dem::contact::lanes::{Batch, LANES, lane, rows, rows_with};
+use glam::DVec3;
+
+use crate::dem::contact::lanes::{Batch, LANES, Vec3, lane, rows, rows_with};
 use crate::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, EdemModel, HistoryLanes, ModelSource, Side,
-    SideRows, sphere_sphere, spheres_touch, spheres_touch_lanes,
+    Coefficients, ContactModel, EdemModel, HistoryLanes, HistoryRows, ModelSource, Side, SideRows,
+    sphere_sphere, spheres_touch, spheres_touch_lanes,
 };
 use crate::dem::world::SphereLoad;
 
@@ -21,8 +23,8 @@ pub(crate) struct PairBlock<'a> {
     pub(crate) first_pair: usize,
     /// The block's pairs (slots).
     pub(crate) pairs: &'a [[u32; 2]],
-    /// Their contact history.
-    pub(crate) history: &'a mut [ContactHistory],
+    /// Their contact history (the rolling spring's column empty for models without it).
+    pub(crate) history: HistoryRows<'a>,
     /// The first slot of `load`.
     pub(crate) load_base: usize,
     /// The loads of the slots the block's pairs can touch.
@@ -133,6 +135,13 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
     let mut touching = [0usize; TOUCH_WINDOW];
     let mut apart = [0usize; TOUCH_WINDOW];
     let fields = model.side_fields();
+    // The rolling spring's column is read and written only by a model that has the spring; for the
+    // default model's copy the compiler drops it.
+    let spring = model.rolling.has_spring();
+    let HistoryRows {
+        shear_m: shear,
+        roll_torque_nm: roll,
+    } = history;
     for (w, in_window) in pairs.chunks(TOUCH_WINDOW).enumerate() {
         let window = w * TOUCH_WINDOW;
         let (mut n, mut m) = (0, 0);
@@ -164,7 +173,10 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
             );
         }
         for &k in &apart[..m] {
-            history[k] = ContactHistory::default();
+            shear[k] = DVec3::ZERO;
+            if spring {
+                roll[k] = DVec3::ZERO;
+            }
         }
         for batch in touching[..n].chunks(LANES) {
             let ks: [usize; LANES] =
@@ -177,7 +189,14 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
             let side_a = Side::from_rows([e0[0], e1[0], e2[0], e3[0]], fields);
             let side_b = Side::from_rows([e0[1], e1[1], e2[1], e3[1]], fields);
             let params = coefficients.of(&ends);
-            let mut lanes = HistoryLanes::gather(ks.map(|k| history[k]));
+            let mut lanes = HistoryLanes {
+                shear_m: Vec3::gather(ks.map(|k| shear[k])),
+                roll_torque_nm: if spring {
+                    Vec3::gather(ks.map(|k| roll[k]))
+                } else {
+                    Vec3::zero()
+                },
+            };
             let mut scratch = sphere_sphere(&side_a, &side_b);
             let frac = scratch.delta_n_m / side_a.radius_m.min(side_b.radius_m);
             let f = model.evaluate(&params, &mut scratch, &mut lanes, dt);
@@ -186,7 +205,10 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
             let torque_i = rows_with(f.torque_i, f.roll_size_i);
             let torque_j = rows_with(f.torque_j, f.roll_size_j);
             for (l, &k) in ks.iter().enumerate().take(batch.len()) {
-                history[k] = lanes.lane(l);
+                shear[k] = lanes.shear_m.lane(l);
+                if spring {
+                    roll[k] = lanes.roll_torque_nm.lane(l);
+                }
                 if lane(frac, l) > worst.0 {
                     worst = (lane(frac, l), first_pair + k);
                 }

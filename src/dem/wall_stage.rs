@@ -10,8 +10,8 @@ use glam::DVec3;
 
 use crate::dem::contact::lanes::Row;
 use crate::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryLanes, sphere_wall,
-    sphere_wall_with_normal,
+    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryColumns, HistoryLanes,
+    HistoryRows, sphere_wall, sphere_wall_with_normal,
 };
 use crate::dem::neighbor::NeighborList;
 use crate::dem::walls::{Wall, WallTouch};
@@ -24,7 +24,7 @@ pub(crate) struct WallStage<'a> {
     wall_pairs: &'a [[u32; 2]],
     wall_row_start: &'a [u32],
     /// The candidates' histories after the last step, aligned with `wall_pairs`.
-    history: &'a [ContactHistory],
+    history: &'a HistoryColumns,
     /// Per material pair (row-major), the contact coefficients.
     dense: &'a [Coefficients],
     n_mat: usize,
@@ -55,14 +55,14 @@ impl<'a> WallStage<'a> {
     }
 
     /// The wall contacts of slot `a` (sphere state `side`, material index `material`): writes the slot's
-    /// starting load to `load` and returns the number of walls touched. Candidate c's new history goes to `next.0[c - next.1]`.
+    /// starting load to `load` and returns the number of walls touched. Candidate c's new history goes to row `c - next.1` of `next.0`.
     #[inline(always)]
     pub(crate) fn slot_load(
         &self,
         a: usize,
         side: &ContactSide,
         material: usize,
-        next: (&mut [ContactHistory], usize),
+        next: (&mut HistoryRows<'_>, usize),
         load: &mut SphereLoad,
     ) -> usize {
         let candidates = self.wall_row_start[a] as usize..self.wall_row_start[a + 1] as usize;
@@ -86,7 +86,7 @@ impl<'a> WallStage<'a> {
         candidates: std::ops::Range<usize>,
         side: &ContactSide,
         material: usize,
-        (next, next_base): (&mut [ContactHistory], usize),
+        (next, next_base): (&mut HistoryRows<'_>, usize),
         load: &mut SphereLoad,
     ) -> usize {
         let (mut force, mut torque, mut roll) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
@@ -104,15 +104,15 @@ impl<'a> WallStage<'a> {
                 Some(WallTouch::Point(p)) => sphere_wall(side, p, wall.velocity_m_s),
                 None => None,
             };
-            let out = &mut next[c - next_base];
+            let out = c - next_base;
             let Some(mut scratch) = scratch else {
-                *out = ContactHistory::default();
+                next.set(out, ContactHistory::default());
                 continue;
             };
             let p = &self.dense[material * self.n_mat + wall.material as usize];
-            let mut lanes = HistoryLanes::from(self.history[c]);
+            let mut lanes = HistoryLanes::from(self.history.get(c));
             let f = self.model.evaluate(p, &mut scratch, &mut lanes, self.dt_s);
-            *out = lanes.into();
+            next.set(out, lanes.into());
             force += DVec3::from(f.force_i);
             torque += DVec3::from(f.torque_i);
             roll += DVec3::from(f.roll_i);

@@ -32,7 +32,8 @@ use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
 use crate::dem::body_load::{BodyForcing, BodyState, LoadSums, half_kick};
 use crate::dem::contact::lanes::Row;
 use crate::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, ContactSide, SideRows, spheres_touch, unit_or_zero,
+    Coefficients, ContactModel, ContactSide, HistoryColumns, HistoryRows, SideRows, spheres_touch,
+    unit_or_zero,
 };
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::PairTable;
@@ -262,7 +263,7 @@ pub struct World {
     /// The wall candidates' histories written by this step's gather, aligned with
     /// `neighbors.wall_history` (which holds the last step's) and swapped with it once the layout is
     /// final (`wall_stage.rs`).
-    wall_history_next: Vec<ContactHistory>,
+    wall_history_next: HistoryColumns,
     /// Every body a lone isotropic sphere, and slot a = sphere a = body a for every active body (what
     /// renumbering makes of a world of spheres): the step then runs the body phase inside the gather
     /// ([`World::integrate_and_gather`]).
@@ -308,6 +309,24 @@ fn split_ranges<'a, T>(mut s: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a
     out
 }
 
+/// [`split_ranges`] for both columns of a history (the rolling spring's empty ones when it has none).
+fn split_history<'a>(h: &'a mut HistoryColumns, ranges: &[(usize, usize)]) -> Vec<HistoryRows<'a>> {
+    let shear = split_ranges(&mut h.shear_m, ranges);
+    let roll = if h.roll_torque_nm.is_empty() {
+        ranges.iter().map(|_| <&mut [DVec3]>::default()).collect()
+    } else {
+        split_ranges(&mut h.roll_torque_nm, ranges)
+    };
+    shear
+        .into_iter()
+        .zip(roll)
+        .map(|(shear_m, roll_torque_nm)| HistoryRows {
+            shear_m,
+            roll_torque_nm,
+        })
+        .collect()
+}
+
 impl World {
     /// An empty world over the given materials.
     pub fn new(table: PairTable, config: WorldConfig) -> Self {
@@ -329,7 +348,7 @@ impl World {
             kin: Vec::new(),
             balls: Vec::new(),
             load: Vec::new(),
-            wall_history_next: Vec::new(),
+            wall_history_next: HistoryColumns::default(),
             lone_spheres_in_slot_order: false,
             kicks_folded: 0,
             omega_unit: Vec::new(),
@@ -451,8 +470,11 @@ impl World {
         self.balls.resize(m, [0.0; 4]);
         self.kin.resize(m, SideRows::default());
         self.load.resize(m, SphereLoad::default());
-        self.wall_history_next
-            .resize(self.neighbors.wall_pairs.len(), ContactHistory::default());
+        self.keep_springs();
+        self.wall_history_next.resize(
+            self.neighbors.wall_pairs.len(),
+            self.config.model.rolling.has_spring(),
+        );
         self.lone_spheres_in_slot_order =
             self.config.fuse_lone_sphere_phases && self.lone_spheres_in_slot_order();
         self.omega_unit = self.bodies.omega.iter().map(|&w| unit_or_zero(w)).collect();
@@ -598,6 +620,8 @@ impl World {
         stop: impl Fn(&World) -> bool,
     ) -> (bool, bool) {
         let team = self.team();
+        // A model changed between steps may have gained or lost the rolling spring.
+        self.keep_springs();
         // A pending kick reads the loads by the last step's slots, so the layout must still stand: a
         // step ends on its final layout, and run_steps lets nothing change it between two steps.
         debug_assert!(
@@ -653,6 +677,14 @@ impl World {
         self.time_s += dt;
         self.steps += 1;
         (deferred, stopped)
+    }
+
+    /// Gives the histories a rolling spring column exactly when the model has that spring.
+    fn keep_springs(&mut self) {
+        let spring = self.config.model.rolling.has_spring();
+        self.neighbors.history.keep_spring(spring);
+        self.neighbors.wall_history.keep_spring(spring);
+        self.wall_history_next.keep_spring(spring);
     }
 
     /// What turns contact sums into body forces this step.
@@ -821,11 +853,11 @@ impl World {
             .into_iter()
             .zip(split_ranges(&mut self.balls, ranges))
             .zip(split_ranges(&mut self.load, ranges))
-            .zip(split_ranges(&mut self.wall_history_next, wall_ranges))
+            .zip(split_history(&mut self.wall_history_next, wall_ranges))
             .zip(ranges.iter().zip(wall_ranges))
             .map(|((((k, g), l), h), (&(a0, _), &(c0, _)))| (a0, c0, k, g, l, h))
             .collect();
-        let results = team.map_parts(parts, |(a0, c0, kin, balls, load, next)| {
+        let results = team.map_parts(parts, |(a0, c0, kin, balls, load, mut next)| {
             let mut contacts = 0usize;
             let mut moved = false;
             // Cut to the share's length up front, as in `integrate_and_gather`: no bounds checks on
@@ -851,7 +883,7 @@ impl World {
                 let material = spheres.material[s] as usize;
                 write_slot(&mut kin[k], &mut balls[k], &side, material);
                 moved |= (x - pos_at_build[k]).length_squared() > limit_sq;
-                contacts += stage.slot_load(a, &side, material, (next, c0), &mut load[k]);
+                contacts += stage.slot_load(a, &side, material, (&mut next, c0), &mut load[k]);
             }
             (contacts, moved)
         });
@@ -914,7 +946,7 @@ impl World {
             .zip(split_ranges(&mut self.balls, ranges))
             .zip(split_ranges(&mut self.load, ranges))
             .zip(
-                split_ranges(&mut self.wall_history_next, wall_ranges)
+                split_history(&mut self.wall_history_next, wall_ranges)
                     .into_iter()
                     .zip(ranges.iter().zip(wall_ranges)),
             )
@@ -924,7 +956,7 @@ impl World {
         let (mass_kg, radius_m, material) = (&*mass_kg, &*radius_m, &*material);
         let results = team.map_parts(
             parts,
-            |(a0, c0, x, v, l, w, wu, sx, sv, kin, balls, load, next)| {
+            |(a0, c0, x, v, l, w, wu, sx, sv, kin, balls, load, mut next)| {
                 let mut contacts = 0usize;
                 let mut moved = false;
                 // Every array cut to this share's length up front, so that the loop needs no bounds
@@ -983,7 +1015,7 @@ impl World {
                     let m = material[k] as usize;
                     write_slot(&mut kin[k], &mut balls[k], &side, m);
                     moved |= (xk - pos_at_build[k]).length_squared() > limit_sq;
-                    contacts += stage.slot_load(a0 + k, &side, m, (next, c0), &mut load[k]);
+                    contacts += stage.slot_load(a0 + k, &side, m, (&mut next, c0), &mut load[k]);
                 }
                 (contacts, moved)
             },
@@ -1041,7 +1073,7 @@ impl World {
         let nl = &mut self.neighbors;
         let phase = &self.shares.phases[parity];
         let pairs = &nl.pairs;
-        let blocks: Vec<PairBlock<'_>> = split_ranges(&mut nl.history, &phase.pairs)
+        let blocks: Vec<PairBlock<'_>> = split_history(&mut nl.history, &phase.pairs)
             .into_iter()
             .zip(split_ranges(&mut self.load, &phase.loads))
             .zip(phase.pairs.iter().zip(&phase.loads))

@@ -149,10 +149,8 @@ impl Coefficients<Batch> {
     }
 }
 
-/// Per-contact memory carried between steps.
-///
-/// One struct for all model combinations so that the rolling model can be switched at run time without
-/// changing the storage; the unused part stays zero.
+/// Per-contact memory carried between steps, as the stages read and write it; stored by columns
+/// ([`HistoryColumns`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactHistory {
     /// Mindlin tangential spring displacement s, m.
@@ -161,13 +159,88 @@ pub struct ContactHistory {
     pub roll_torque_nm: DVec3,
 }
 
-impl ContactHistory {
-    /// The same history seen from the other sphere of the pair: the spring displacement of i relative to
-    /// j and the rolling spring torque on i both change sign when i and j swap.
-    pub fn seen_from_other_side(&self) -> Self {
-        Self {
-            shear_m: -self.shear_m,
-            roll_torque_nm: -self.roll_torque_nm,
+/// The histories of a list of contacts, one column per spring. The rolling spring's column is empty
+/// unless the model has that spring ([`RollingModel::has_spring`]), so that the other models neither
+/// read nor write its memory: with both springs side by side in one record, the default model's pair
+/// phase streamed twice the bytes it uses (a build without the rolling column was 2.5–3.7 ns per
+/// sphere-step faster in the bench, 2026-12-15, sixth session).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HistoryColumns {
+    /// Mindlin tangential spring displacement of each contact, m.
+    pub shear_m: Vec<DVec3>,
+    /// EPSD rolling spring torque of each contact, N·m (empty for models without the spring).
+    pub roll_torque_nm: Vec<DVec3>,
+}
+
+impl HistoryColumns {
+    /// Number of contacts.
+    pub fn len(&self) -> usize {
+        self.shear_m.len()
+    }
+
+    /// True when there are no contacts.
+    pub fn is_empty(&self) -> bool {
+        self.shear_m.is_empty()
+    }
+
+    /// Contact `k`'s history (a zero rolling spring without its column).
+    pub fn get(&self, k: usize) -> ContactHistory {
+        ContactHistory {
+            shear_m: self.shear_m[k],
+            roll_torque_nm: self.roll_torque_nm.get(k).copied().unwrap_or_default(),
+        }
+    }
+
+    /// `n` contacts, new ones with zero springs; the rolling column kept only when `spring`.
+    pub fn resize(&mut self, n: usize, spring: bool) {
+        self.shear_m.resize(n, DVec3::ZERO);
+        self.keep_spring(spring);
+    }
+
+    /// Gives the rolling spring a column (zero springs) when `spring`, and drops it otherwise: a model
+    /// switched to one with the spring starts it from zero, as a contact that has just begun.
+    pub fn keep_spring(&mut self, spring: bool) {
+        if !spring {
+            self.roll_torque_nm = Vec::new();
+        } else if self.roll_torque_nm.len() != self.shear_m.len() {
+            self.roll_torque_nm.resize(self.shear_m.len(), DVec3::ZERO);
+        }
+    }
+
+    /// All contacts, borrowed for writing.
+    pub fn rows(&mut self) -> HistoryRows<'_> {
+        HistoryRows {
+            shear_m: &mut self.shear_m,
+            roll_torque_nm: &mut self.roll_torque_nm,
+        }
+    }
+}
+
+/// A run of [`HistoryColumns`], borrowed for writing (the rolling column empty without the spring).
+#[derive(Debug)]
+pub struct HistoryRows<'a> {
+    /// Tangential spring displacements, m.
+    pub shear_m: &'a mut [DVec3],
+    /// EPSD rolling spring torques, N·m (empty for models without the spring).
+    pub roll_torque_nm: &'a mut [DVec3],
+}
+
+impl HistoryRows<'_> {
+    /// Contact `k`'s history (a zero rolling spring without its column).
+    #[inline(always)]
+    pub fn get(&self, k: usize) -> ContactHistory {
+        ContactHistory {
+            shear_m: self.shear_m[k],
+            roll_torque_nm: self.roll_torque_nm.get(k).copied().unwrap_or_default(),
+        }
+    }
+
+    /// Sets contact `k`'s history (its rolling spring only where there is a column).
+    #[inline(always)]
+    pub fn set(&mut self, k: usize, h: ContactHistory) {
+        self.shear_m[k] = h.shear_m;
+        if let Some(r) = self.roll_torque_nm.get_mut(k) {
+            *r = h.roll_torque_nm;
         }
     }
 }

@@ -163,6 +163,12 @@ impl RollingModel {
         )
     }
 
+    /// True when the model keeps a rolling spring in the contact history (EPSD).
+    #[inline(always)]
+    pub fn has_spring(&self) -> bool {
+        matches!(self, Self::Epsd(_))
+    }
+
     /// Returns the rolling torques on (i, j); `spring` is the EPSD torque history.
     #[inline(always)]
     pub fn apply<T: Real>(
