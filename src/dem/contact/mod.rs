@@ -736,6 +736,37 @@ mod tests {
         assert!(answers.contains(&true) && answers.contains(&false));
     }
 
+    /// The rolling spring's column is there exactly while the model has the spring, and a spring that
+    /// comes back starts from zero.
+    #[test]
+    fn the_rolling_column_exists_only_with_the_spring() {
+        let mut h = HistoryColumns::default();
+        h.resize(3, true);
+        h.roll_torque_nm[1] = DVec3::X;
+        h.shear_m[1] = DVec3::Y;
+        h.resize(3, true);
+        assert_eq!(h.get(1).roll_torque_nm, DVec3::X);
+        h.keep_spring(false);
+        assert!(h.roll_torque_nm.is_empty());
+        assert_eq!(
+            h.get(1),
+            ContactHistory {
+                shear_m: DVec3::Y,
+                roll_torque_nm: DVec3::ZERO
+            }
+        );
+        h.rows().set(
+            2,
+            ContactHistory {
+                shear_m: DVec3::Z,
+                roll_torque_nm: DVec3::X,
+            },
+        );
+        assert_eq!(h.get(2).shear_m, DVec3::Z);
+        h.keep_spring(true);
+        assert_eq!(h.roll_torque_nm, vec![DVec3::ZERO; 3]);
+    }
+
     /// The pair kernel's copy for the default model is compiled from this constant.
     #[test]
     fn the_edem_constant_is_the_default_model() {
