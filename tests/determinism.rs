@@ -164,6 +164,14 @@ fn state_hash(w: &World) -> u64 {
             v.to_array().map(f64::to_bits).hash(&mut h);
         }
         w.bodies.quat[b].to_array().map(f64::to_bits).hash(&mut h);
+        // The sphere arrays too: the fused pass leaves them to be brought up to the bodies later, and
+        // a world must never be seen with them behind.
+        let first = bodies.first_sphere[b] as usize;
+        for s in first..first + bodies.sphere_count[b] as usize {
+            for v in [w.spheres.pos[s], w.spheres.vel[s]] {
+                v.to_array().map(f64::to_bits).hash(&mut h);
+            }
+        }
     }
     h.finish()
 }

@@ -268,6 +268,10 @@ pub struct World {
     /// renumbering makes of a world of spheres): the step then runs the body phase inside the gather
     /// ([`World::integrate_and_gather`]).
     lone_spheres_in_slot_order: bool,
+    /// The first this many spheres (lone spheres in slot order) have their centres and velocities only
+    /// in the body arrays: the fused pass leaves the sphere arrays, copies of them, to
+    /// [`World::sync_spheres`] before anything reads them (0: in step).
+    spheres_behind: usize,
     /// Steps whose summation and second half kick ran inside the next step's first pass.
     kicks_folded: u64,
     /// ω/|ω| per body, set with ω in the first phase.
@@ -350,6 +354,7 @@ impl World {
             load: Vec::new(),
             wall_history_next: HistoryColumns::default(),
             lone_spheres_in_slot_order: false,
+            spheres_behind: 0,
             kicks_folded: 0,
             omega_unit: Vec::new(),
             inv_inertia_world: Vec::new(),
@@ -442,6 +447,7 @@ impl World {
     /// re-stores its bodies in the order of the new slots (so a world of lone spheres has slot a = sphere
     /// a = body a until the next rebuild).
     fn refresh_layout(&mut self) {
+        self.sync_spheres();
         self.include = self
             .spheres
             .body
@@ -679,6 +685,17 @@ impl World {
         (deferred, stopped)
     }
 
+    /// Brings the sphere arrays up to the body arrays after fused passes ([`World::spheres_behind`]):
+    /// the centre and velocity of lone sphere k are those of body k. Every reader of the sphere arrays
+    /// calls this first, and a step that returns calls it last, so no one sees them behind.
+    fn sync_spheres(&mut self) {
+        let n = std::mem::take(&mut self.spheres_behind);
+        if n > 0 {
+            self.spheres.pos[..n].copy_from_slice(&self.bodies.pos[..n]);
+            self.spheres.vel[..n].copy_from_slice(&self.bodies.vel[..n]);
+        }
+    }
+
     /// Gives the histories a rolling spring column exactly when the model has that spring.
     fn keep_springs(&mut self) {
         let spring = self.config.model.rolling.has_spring();
@@ -698,6 +715,7 @@ impl World {
 
     /// First half kick of v and L, drift of x, rotation of q, and the sphere elements placed (per body).
     fn kick_drift_place(&mut self, team: &Team, dt: f64, pending_kick: bool) {
+        self.sync_spheres();
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let forcing = self.forcing();
@@ -831,6 +849,8 @@ impl World {
         };
         for b in 0..self.bodies.len() {
             if self.bodies.active[b] && self.bodies.pos[b].z < z_kill {
+                // The sphere arrays as the fused pass left the body, before it is stopped.
+                self.sync_spheres();
                 self.deactivate_body(b);
                 self.removed_bodies += 1;
             }
@@ -840,6 +860,7 @@ impl World {
     /// Gathers the sphere states in slot order and evaluates the sphere–wall contacts, which start each
     /// slot's load. Returns the wall contact count and whether a sphere moved far enough to need a rebuild.
     fn gather_and_walls(&mut self, team: &Team) -> (usize, bool) {
+        self.sync_spheres();
         self.refresh_shares(team.size());
         let bodies = &self.bodies;
         let omega_unit = &self.omega_unit;
@@ -922,49 +943,40 @@ impl World {
             ..
         } = &mut self.bodies;
         let Spheres {
-            pos: s_pos,
-            vel: s_vel,
-            radius_m,
-            material,
-            ..
-        } = &mut self.spheres;
+            radius_m, material, ..
+        } = &self.spheres;
         let (ranges, wall_ranges) = (&self.shares.slots, &self.shares.wall_candidates);
         // Slot a holds sphere a of body a, so one set of ranges cuts slot, sphere and body arrays.
         let mut parts = Vec::with_capacity(ranges.len());
-        for (
-            (((((((((x, v), l), w), wu), sx), sv), kin), balls), load),
-            (next, (&(a0, _), &(c0, _))),
-        ) in split_ranges(pos, ranges)
-            .into_iter()
-            .zip(split_ranges(vel, ranges))
-            .zip(split_ranges(ang_mom, ranges))
-            .zip(split_ranges(omega, ranges))
-            .zip(split_ranges(&mut self.omega_unit, ranges))
-            .zip(split_ranges(s_pos, ranges))
-            .zip(split_ranges(s_vel, ranges))
-            .zip(split_ranges(&mut self.kin, ranges))
-            .zip(split_ranges(&mut self.balls, ranges))
-            .zip(split_ranges(&mut self.load, ranges))
-            .zip(
-                split_history(&mut self.wall_history_next, wall_ranges)
-                    .into_iter()
-                    .zip(ranges.iter().zip(wall_ranges)),
-            )
+        for ((((((((x, v), l), w), wu), kin), balls), load), (next, (&(a0, _), &(c0, _)))) in
+            split_ranges(pos, ranges)
+                .into_iter()
+                .zip(split_ranges(vel, ranges))
+                .zip(split_ranges(ang_mom, ranges))
+                .zip(split_ranges(omega, ranges))
+                .zip(split_ranges(&mut self.omega_unit, ranges))
+                .zip(split_ranges(&mut self.kin, ranges))
+                .zip(split_ranges(&mut self.balls, ranges))
+                .zip(split_ranges(&mut self.load, ranges))
+                .zip(
+                    split_history(&mut self.wall_history_next, wall_ranges)
+                        .into_iter()
+                        .zip(ranges.iter().zip(wall_ranges)),
+                )
         {
-            parts.push((a0, c0, x, v, l, w, wu, sx, sv, kin, balls, load, next));
+            parts.push((a0, c0, x, v, l, w, wu, kin, balls, load, next));
         }
-        let (mass_kg, radius_m, material) = (&*mass_kg, &*radius_m, &*material);
+        let mass_kg = &*mass_kg;
         let results = team.map_parts(
             parts,
-            |(a0, c0, x, v, l, w, wu, sx, sv, kin, balls, load, mut next)| {
+            |(a0, c0, x, v, l, w, wu, kin, balls, load, mut next)| {
                 let mut contacts = 0usize;
                 let mut moved = false;
                 // Every array cut to this share's length up front, so that the loop needs no bounds
                 // checks (each was a compare with a length spilled to the stack).
                 let n = x.len();
                 let (v, l, w, wu) = (&mut v[..n], &mut l[..n], &mut w[..n], &mut wu[..n]);
-                let (sx, sv, kin, balls) =
-                    (&mut sx[..n], &mut sv[..n], &mut kin[..n], &mut balls[..n]);
+                let (kin, balls) = (&mut kin[..n], &mut balls[..n]);
                 let load = &mut load[..n];
                 let shared = a0..a0 + n;
                 let (force, torque) = (&force[shared.clone()], &torque[shared.clone()]);
@@ -1001,8 +1013,6 @@ impl World {
                     let wk = lk * inv_inertia[k].x;
                     let wuk = unit_or_zero(wk);
                     (x[k], v[k], l[k], w[k], wu[k]) = (xk, vk, lk, wk, wuk);
-                    sx[k] = xk;
-                    sv[k] = vk;
                     let side = ContactSide {
                         pos: xk,
                         vel: vk,
@@ -1020,6 +1030,9 @@ impl World {
                 (contacts, moved)
             },
         );
+        // The sphere arrays' copies of x and v are left to `sync_spheres` (two stores of 24 bytes per
+        // sphere and step less while nothing reads them).
+        self.spheres_behind = self.neighbors.slots();
         results
             .iter()
             .fold((0, false), |(c, m), &(rc, rm)| (c + rc, m || rm))
@@ -1104,6 +1117,7 @@ impl World {
     /// Sums contact loads onto bodies in a fixed order, adds gravity and applied forces, applies the
     /// rolling limiter, and (for dt > 0) performs the second half kick.
     fn accumulate_and_kick(&mut self, team: &Team, dt: f64) {
+        self.sync_spheres();
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let forcing = self.forcing();
