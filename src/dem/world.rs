@@ -268,10 +268,10 @@ pub struct World {
     /// renumbering makes of a world of spheres): the step then runs the body phase inside the gather
     /// ([`World::integrate_and_gather`]).
     lone_spheres_in_slot_order: bool,
-    /// The first this many spheres (lone spheres in slot order) have their centres and velocities only
-    /// in the body arrays: the fused pass leaves the sphere arrays, copies of them, to
-    /// [`World::sync_spheres`] before anything reads them (0: in step).
-    spheres_behind: usize,
+    /// For the first this many bodies (lone spheres in slot order), the fused pass has left copies
+    /// behind: the sphere arrays' centres and velocities (the body arrays hold them) and the bodies' ω
+    /// and ω̂ (the slot records hold them), until [`World::sync_lone_spheres`] (0: all in step).
+    lone_behind: usize,
     /// Steps whose summation and second half kick ran inside the next step's first pass.
     kicks_folded: u64,
     /// ω/|ω| per body, set with ω in the first phase.
@@ -354,7 +354,7 @@ impl World {
             load: Vec::new(),
             wall_history_next: HistoryColumns::default(),
             lone_spheres_in_slot_order: false,
-            spheres_behind: 0,
+            lone_behind: 0,
             kicks_folded: 0,
             omega_unit: Vec::new(),
             inv_inertia_world: Vec::new(),
@@ -447,7 +447,7 @@ impl World {
     /// re-stores its bodies in the order of the new slots (so a world of lone spheres has slot a = sphere
     /// a = body a until the next rebuild).
     fn refresh_layout(&mut self) {
-        self.sync_spheres();
+        self.sync_lone_spheres();
         self.include = self
             .spheres
             .body
@@ -685,14 +685,26 @@ impl World {
         (deferred, stopped)
     }
 
-    /// Brings the sphere arrays up to the body arrays after fused passes ([`World::spheres_behind`]):
-    /// the centre and velocity of lone sphere k are those of body k. Every reader of the sphere arrays
-    /// calls this first, and a step that returns calls it last, so no one sees them behind.
-    fn sync_spheres(&mut self) {
-        let n = std::mem::take(&mut self.spheres_behind);
+    /// Brings the arrays the fused pass leaves behind up to date ([`World::lone_behind`]): lone sphere
+    /// k's centre and velocity are those of body k, and body k's ω and ω̂ are in slot k's record. Every
+    /// reader of those arrays calls this first, and a step that returns calls it last, so no one sees
+    /// them behind.
+    fn sync_lone_spheres(&mut self) {
+        let n = std::mem::take(&mut self.lone_behind);
         if n > 0 {
             self.spheres.pos[..n].copy_from_slice(&self.bodies.pos[..n]);
             self.spheres.vel[..n].copy_from_slice(&self.bodies.vel[..n]);
+            let slots = &self.kin[..n];
+            for ((w, wu), slot) in self
+                .bodies
+                .omega
+                .iter_mut()
+                .zip(&mut self.omega_unit)
+                .zip(slots)
+            {
+                *w = slot.omega_material.vector();
+                *wu = slot.omega_unit.vector();
+            }
         }
     }
 
@@ -715,7 +727,7 @@ impl World {
 
     /// First half kick of v and L, drift of x, rotation of q, and the sphere elements placed (per body).
     fn kick_drift_place(&mut self, team: &Team, dt: f64, pending_kick: bool) {
-        self.sync_spheres();
+        self.sync_lone_spheres();
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let forcing = self.forcing();
@@ -850,7 +862,7 @@ impl World {
         for b in 0..self.bodies.len() {
             if self.bodies.active[b] && self.bodies.pos[b].z < z_kill {
                 // The sphere arrays as the fused pass left the body, before it is stopped.
-                self.sync_spheres();
+                self.sync_lone_spheres();
                 self.deactivate_body(b);
                 self.removed_bodies += 1;
             }
@@ -860,7 +872,7 @@ impl World {
     /// Gathers the sphere states in slot order and evaluates the sphere–wall contacts, which start each
     /// slot's load. Returns the wall contact count and whether a sphere moved far enough to need a rebuild.
     fn gather_and_walls(&mut self, team: &Team) -> (usize, bool) {
-        self.sync_spheres();
+        self.sync_lone_spheres();
         self.refresh_shares(team.size());
         let bodies = &self.bodies;
         let omega_unit = &self.omega_unit;
@@ -932,7 +944,6 @@ impl World {
             quat,
             vel,
             ang_mom,
-            omega,
             mass_kg,
             inv_mass,
             inertia_kg_m2,
@@ -948,13 +959,11 @@ impl World {
         let (ranges, wall_ranges) = (&self.shares.slots, &self.shares.wall_candidates);
         // Slot a holds sphere a of body a, so one set of ranges cuts slot, sphere and body arrays.
         let mut parts = Vec::with_capacity(ranges.len());
-        for ((((((((x, v), l), w), wu), kin), balls), load), (next, (&(a0, _), &(c0, _)))) in
+        for ((((((x, v), l), kin), balls), load), (next, (&(a0, _), &(c0, _)))) in
             split_ranges(pos, ranges)
                 .into_iter()
                 .zip(split_ranges(vel, ranges))
                 .zip(split_ranges(ang_mom, ranges))
-                .zip(split_ranges(omega, ranges))
-                .zip(split_ranges(&mut self.omega_unit, ranges))
                 .zip(split_ranges(&mut self.kin, ranges))
                 .zip(split_ranges(&mut self.balls, ranges))
                 .zip(split_ranges(&mut self.load, ranges))
@@ -964,75 +973,74 @@ impl World {
                         .zip(ranges.iter().zip(wall_ranges)),
                 )
         {
-            parts.push((a0, c0, x, v, l, w, wu, kin, balls, load, next));
+            parts.push((a0, c0, x, v, l, kin, balls, load, next));
         }
         let mass_kg = &*mass_kg;
-        let results = team.map_parts(
-            parts,
-            |(a0, c0, x, v, l, w, wu, kin, balls, load, mut next)| {
-                let mut contacts = 0usize;
-                let mut moved = false;
-                // Every array cut to this share's length up front, so that the loop needs no bounds
-                // checks (each was a compare with a length spilled to the stack).
-                let n = x.len();
-                let (v, l, w, wu) = (&mut v[..n], &mut l[..n], &mut w[..n], &mut wu[..n]);
-                let (kin, balls) = (&mut kin[..n], &mut balls[..n]);
-                let load = &mut load[..n];
-                let shared = a0..a0 + n;
-                let (force, torque) = (&force[shared.clone()], &torque[shared.clone()]);
-                let (quat, inertia_kg_m2) = (&quat[shared.clone()], &inertia_kg_m2[shared.clone()]);
-                let applied_force = &applied_force[shared.clone()];
-                let (inv_mass, inv_inertia) =
-                    (&inv_mass[shared.clone()], &inv_inertia[shared.clone()]);
-                let (radius_m, mass_kg) = (&radius_m[shared.clone()], &mass_kg[shared.clone()]);
-                let (material, pos_at_build) = (&material[shared.clone()], &pos_at_build[shared]);
-                for k in 0..n {
-                    // The state in locals, loaded and stored once: through the slices, the two half
-                    // kicks stored v and L and loaded them back (measured 2026-12-15, fifth session).
-                    let (mut xk, mut vk, mut lk) = (x[k], v[k], l[k]);
-                    // The last step's summation and second half kick, as `accumulate_and_kick` does
-                    // them for a lone sphere (arm zero: the sphere centre is the body centre); its
-                    // ω = L/I would be overwritten below unread, so it is not formed.
-                    let (f, t) = if pending_kick {
-                        let mut sums = LoadSums::default();
-                        sums.add_at_centre(&load[k], rolling_vectors);
-                        let body = BodyState {
-                            omega: &w[k],
-                            omega_unit: wu[k],
-                            quat: &quat[k],
-                            inertia_kg_m2: &inertia_kg_m2[k],
-                            mass_kg: mass_kg[k],
-                            applied_force: applied_force[k],
-                        };
-                        forcing.total_and_kick(sums, &body, (&mut vk, &mut lk), inv_mass[k], h)
-                    } else {
-                        (force[k], torque[k])
+        let results = team.map_parts(parts, |(a0, c0, x, v, l, kin, balls, load, mut next)| {
+            let mut contacts = 0usize;
+            let mut moved = false;
+            // Every array cut to this share's length up front, so that the loop needs no bounds
+            // checks (each was a compare with a length spilled to the stack).
+            let n = x.len();
+            let (v, l) = (&mut v[..n], &mut l[..n]);
+            let (kin, balls) = (&mut kin[..n], &mut balls[..n]);
+            let load = &mut load[..n];
+            let shared = a0..a0 + n;
+            let (force, torque) = (&force[shared.clone()], &torque[shared.clone()]);
+            let (quat, inertia_kg_m2) = (&quat[shared.clone()], &inertia_kg_m2[shared.clone()]);
+            let applied_force = &applied_force[shared.clone()];
+            let (inv_mass, inv_inertia) = (&inv_mass[shared.clone()], &inv_inertia[shared.clone()]);
+            let (radius_m, mass_kg) = (&radius_m[shared.clone()], &mass_kg[shared.clone()]);
+            let (material, pos_at_build) = (&material[shared.clone()], &pos_at_build[shared]);
+            for k in 0..n {
+                // The state in locals, loaded and stored once: through the slices, the two half
+                // kicks stored v and L and loaded them back (measured 2026-12-15, fifth session).
+                let (mut xk, mut vk, mut lk) = (x[k], v[k], l[k]);
+                // The last step's summation and second half kick, as `accumulate_and_kick` does
+                // them for a lone sphere (arm zero: the sphere centre is the body centre); its
+                // ω = L/I would be overwritten below unread, so it is not formed.
+                let (f, t) = if pending_kick {
+                    let mut sums = LoadSums::default();
+                    sums.add_at_centre(&load[k], rolling_vectors);
+                    // ω and ω̂ of the last step as its pass wrote them into the slot record (the
+                    // body arrays' copies wait for `sync_lone_spheres`).
+                    let omega = kin[k].omega_material.vector();
+                    let body = BodyState {
+                        omega: &omega,
+                        omega_unit: kin[k].omega_unit.vector(),
+                        quat: &quat[k],
+                        inertia_kg_m2: &inertia_kg_m2[k],
+                        mass_kg: mass_kg[k],
+                        applied_force: applied_force[k],
                     };
-                    kick_drift((&mut xk, &mut vk, &mut lk), f, t, inv_mass[k], h, dt);
-                    // A lone sphere is isotropic: ω = L/I, as in `kick_drift_place`.
-                    let wk = lk * inv_inertia[k].x;
-                    let wuk = unit_or_zero(wk);
-                    (x[k], v[k], l[k], w[k], wu[k]) = (xk, vk, lk, wk, wuk);
-                    let side = ContactSide {
-                        pos: xk,
-                        vel: vk,
-                        omega: wk,
-                        omega_unit: wuk,
-                        radius_m: radius_m[k],
-                        body_mass_kg: mass_kg[k],
-                        body_com: xk,
-                    };
-                    let m = material[k] as usize;
-                    write_slot(&mut kin[k], &mut balls[k], &side, m);
-                    moved |= (xk - pos_at_build[k]).length_squared() > limit_sq;
-                    contacts += stage.slot_load(a0 + k, &side, m, (&mut next, c0), &mut load[k]);
-                }
-                (contacts, moved)
-            },
-        );
-        // The sphere arrays' copies of x and v are left to `sync_spheres` (two stores of 24 bytes per
+                    forcing.total_and_kick(sums, &body, (&mut vk, &mut lk), inv_mass[k], h)
+                } else {
+                    (force[k], torque[k])
+                };
+                kick_drift((&mut xk, &mut vk, &mut lk), f, t, inv_mass[k], h, dt);
+                // A lone sphere is isotropic: ω = L/I, as in `kick_drift_place`.
+                let wk = lk * inv_inertia[k].x;
+                let wuk = unit_or_zero(wk);
+                (x[k], v[k], l[k]) = (xk, vk, lk);
+                let side = ContactSide {
+                    pos: xk,
+                    vel: vk,
+                    omega: wk,
+                    omega_unit: wuk,
+                    radius_m: radius_m[k],
+                    body_mass_kg: mass_kg[k],
+                    body_com: xk,
+                };
+                let m = material[k] as usize;
+                write_slot(&mut kin[k], &mut balls[k], &side, m);
+                moved |= (xk - pos_at_build[k]).length_squared() > limit_sq;
+                contacts += stage.slot_load(a0 + k, &side, m, (&mut next, c0), &mut load[k]);
+            }
+            (contacts, moved)
+        });
+        // The copies of x, v, ω and ω̂ are left to `sync_lone_spheres` (four stores of 24 bytes per
         // sphere and step less while nothing reads them).
-        self.spheres_behind = self.neighbors.slots();
+        self.lone_behind = self.neighbors.slots();
         results
             .iter()
             .fold((0, false), |(c, m), &(rc, rm)| (c + rc, m || rm))
@@ -1117,7 +1125,7 @@ impl World {
     /// Sums contact loads onto bodies in a fixed order, adds gravity and applied forces, applies the
     /// rolling limiter, and (for dt > 0) performs the second half kick.
     fn accumulate_and_kick(&mut self, team: &Team, dt: f64) {
-        self.sync_spheres();
+        self.sync_lone_spheres();
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let forcing = self.forcing();
