@@ -388,3 +388,29 @@ fn one_material_pair_and_twin_materials_give_the_same_bits() {
     );
     assert_eq!(one, twins);
 }
+
+/// The fused pass leaves the body arrays' copies of x and v in the slot records until something reads
+/// them; the kill plane reads a lone sphere's height in the middle of a step. With a plane that removes
+/// the spheres settling at the bottom, the fused world must remove the same ones at the same steps and
+/// end with the bits of the separate phases.
+#[test]
+fn kill_plane_in_the_fused_pass_gives_the_same_bits() {
+    const STEPS: u64 = 1500;
+    let run = |fused: bool| {
+        let mut w = scene(true, false, fused);
+        w.config.kill_below_z_m = Some(0.012);
+        let mut removed = Vec::new();
+        while w.steps < STEPS {
+            w.run_steps(7.min(STEPS - w.steps));
+            removed.push(w.removed_bodies);
+        }
+        (w, removed)
+    };
+    let (separate, removed_separate) = run(false);
+    let (fused, removed_fused) = run(true);
+    assert_eq!(fused.times.integrate, std::time::Duration::ZERO);
+    let removed = removed_separate.last().copied().unwrap_or(0);
+    assert!(removed > 3, "the plane removed {removed} bodies: nothing tested");
+    assert_eq!(removed_fused, removed_separate);
+    assert_eq!(state_hash(&fused), state_hash(&separate));
+}

@@ -268,9 +268,9 @@ pub struct World {
     /// renumbering makes of a world of spheres): the step then runs the body phase inside the gather
     /// ([`World::integrate_and_gather`]).
     lone_spheres_in_slot_order: bool,
-    /// For the first this many bodies (lone spheres in slot order), the fused pass has left copies
-    /// behind: the sphere arrays' centres and velocities (the body arrays hold them) and the bodies' ω
-    /// and ω̂ (the slot records hold them), until [`World::sync_lone_spheres`] (0: all in step).
+    /// For the first this many bodies (lone spheres in slot order), the fused pass has left their
+    /// centres, velocities, ω and ω̂ in the slot records only: the body arrays' and the sphere arrays'
+    /// copies wait for [`World::sync_lone_spheres`] (0: all in step).
     lone_behind: usize,
     /// Steps whose summation and second half kick ran inside the next step's first pass.
     kicks_folded: u64,
@@ -685,25 +685,19 @@ impl World {
         (deferred, stopped)
     }
 
-    /// Brings the arrays the fused pass leaves behind up to date ([`World::lone_behind`]): lone sphere
-    /// k's centre and velocity are those of body k, and body k's ω and ω̂ are in slot k's record. Every
+    /// Brings the arrays the fused pass leaves behind up to date ([`World::lone_behind`]) from the slot
+    /// records: body k, lone sphere k and slot k are one sphere. Every
     /// reader of those arrays calls this first, and a step that returns calls it last, so no one sees
     /// them behind.
     fn sync_lone_spheres(&mut self) {
         let n = std::mem::take(&mut self.lone_behind);
         if n > 0 {
-            self.spheres.pos[..n].copy_from_slice(&self.bodies.pos[..n]);
-            self.spheres.vel[..n].copy_from_slice(&self.bodies.vel[..n]);
-            let slots = &self.kin[..n];
-            for ((w, wu), slot) in self
-                .bodies
-                .omega
-                .iter_mut()
-                .zip(&mut self.omega_unit)
-                .zip(slots)
-            {
-                *w = slot.omega_material.vector();
-                *wu = slot.omega_unit.vector();
+            let b = &mut self.bodies;
+            for (k, slot) in self.kin[..n].iter().enumerate() {
+                let (x, v) = (slot.ball.vector(), slot.vel_mass.vector());
+                (b.pos[k], b.vel[k], self.spheres.pos[k], self.spheres.vel[k]) = (x, v, x, v);
+                b.omega[k] = slot.omega_material.vector();
+                self.omega_unit[k] = slot.omega_unit.vector();
             }
         }
     }
@@ -860,7 +854,13 @@ impl World {
             return;
         };
         for b in 0..self.bodies.len() {
-            if self.bodies.active[b] && self.bodies.pos[b].z < z_kill {
+            // A lone sphere's height from its slot record while the pass has left the body arrays
+            // behind (slot b is body b then).
+            let z = match self.kin.get(b) {
+                Some(slot) if b < self.lone_behind => slot.ball.0[2],
+                _ => self.bodies.pos[b].z,
+            };
+            if self.bodies.active[b] && z < z_kill {
                 // The sphere arrays as the fused pass left the body, before it is stopped.
                 self.sync_lone_spheres();
                 self.deactivate_body(b);
@@ -976,6 +976,7 @@ impl World {
             parts.push((a0, c0, x, v, l, kin, balls, load, next));
         }
         let mass_kg = &*mass_kg;
+        let behind = self.lone_behind > 0;
         let results = team.map_parts(parts, |(a0, c0, x, v, l, kin, balls, load, mut next)| {
             let mut contacts = 0usize;
             let mut moved = false;
@@ -995,7 +996,15 @@ impl World {
             for k in 0..n {
                 // The state in locals, loaded and stored once: through the slices, the two half
                 // kicks stored v and L and loaded them back (measured 2026-12-15, fifth session).
-                let (mut xk, mut vk, mut lk) = (x[k], v[k], l[k]);
+                // x and v from the slot record when the last step's pass left them there (only within
+                // `run_steps`, where nothing else writes the body arrays), else from the body arrays, which a
+                // caller may have set.
+                let (mut xk, mut vk) = if behind {
+                    (kin[k].ball.vector(), kin[k].vel_mass.vector())
+                } else {
+                    (x[k], v[k])
+                };
+                let mut lk = l[k];
                 // The last step's summation and second half kick, as `accumulate_and_kick` does
                 // them for a lone sphere (arm zero: the sphere centre is the body centre); its
                 // ω = L/I would be overwritten below unread, so it is not formed.
@@ -1021,7 +1030,7 @@ impl World {
                 // A lone sphere is isotropic: ω = L/I, as in `kick_drift_place`.
                 let wk = lk * inv_inertia[k].x;
                 let wuk = unit_or_zero(wk);
-                (x[k], v[k], l[k]) = (xk, vk, lk);
+                l[k] = lk;
                 let side = ContactSide {
                     pos: xk,
                     vel: vk,
@@ -1038,8 +1047,8 @@ impl World {
             }
             (contacts, moved)
         });
-        // The copies of x, v, ω and ω̂ are left to `sync_lone_spheres` (four stores of 24 bytes per
-        // sphere and step less while nothing reads them).
+        // The body and sphere arrays' copies of x, v, ω and ω̂ are left to `sync_lone_spheres` (six
+        // stores of 24 bytes per sphere and step less while nothing reads them).
         self.lone_behind = self.neighbors.slots();
         results
             .iter()
