@@ -410,7 +410,10 @@ fn kill_plane_in_the_fused_pass_gives_the_same_bits() {
     let (fused, removed_fused) = run(true);
     assert_eq!(fused.times.integrate, std::time::Duration::ZERO);
     let removed = removed_separate.last().copied().unwrap_or(0);
-    assert!(removed > 3, "the plane removed {removed} bodies: nothing tested");
+    assert!(
+        removed > 3,
+        "the plane removed {removed} bodies: nothing tested"
+    );
     assert_eq!(removed_fused, removed_separate);
     assert_eq!(state_hash(&fused), state_hash(&separate));
 }

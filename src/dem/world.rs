@@ -686,9 +686,8 @@ impl World {
     }
 
     /// Brings the arrays the fused pass leaves behind up to date ([`World::lone_behind`]) from the slot
-    /// records: body k, lone sphere k and slot k are one sphere. Every
-    /// reader of those arrays calls this first, and a step that returns calls it last, so no one sees
-    /// them behind.
+    /// records: body k, lone sphere k and slot k are one sphere. Every reader of those arrays calls
+    /// this first, and a step that returns calls it last, so no one sees them behind.
     fn sync_lone_spheres(&mut self) {
         let n = std::mem::take(&mut self.lone_behind);
         if n > 0 {
@@ -959,11 +958,9 @@ impl World {
         let (ranges, wall_ranges) = (&self.shares.slots, &self.shares.wall_candidates);
         // Slot a holds sphere a of body a, so one set of ranges cuts slot, sphere and body arrays.
         let mut parts = Vec::with_capacity(ranges.len());
-        for ((((((x, v), l), kin), balls), load), (next, (&(a0, _), &(c0, _)))) in
-            split_ranges(pos, ranges)
+        for ((((l, kin), balls), load), (next, (&(a0, _), &(c0, _)))) in
+            split_ranges(ang_mom, ranges)
                 .into_iter()
-                .zip(split_ranges(vel, ranges))
-                .zip(split_ranges(ang_mom, ranges))
                 .zip(split_ranges(&mut self.kin, ranges))
                 .zip(split_ranges(&mut self.balls, ranges))
                 .zip(split_ranges(&mut self.load, ranges))
@@ -973,20 +970,21 @@ impl World {
                         .zip(ranges.iter().zip(wall_ranges)),
                 )
         {
-            parts.push((a0, c0, x, v, l, kin, balls, load, next));
+            parts.push((a0, c0, l, kin, balls, load, next));
         }
-        let mass_kg = &*mass_kg;
+        let (mass_kg, pos, vel) = (&*mass_kg, &*pos, &*vel);
         let behind = self.lone_behind > 0;
-        let results = team.map_parts(parts, |(a0, c0, x, v, l, kin, balls, load, mut next)| {
+        let results = team.map_parts(parts, |(a0, c0, l, kin, balls, load, mut next)| {
             let mut contacts = 0usize;
             let mut moved = false;
             // Every array cut to this share's length up front, so that the loop needs no bounds
             // checks (each was a compare with a length spilled to the stack).
-            let n = x.len();
-            let (v, l) = (&mut v[..n], &mut l[..n]);
+            let n = l.len();
             let (kin, balls) = (&mut kin[..n], &mut balls[..n]);
             let load = &mut load[..n];
             let shared = a0..a0 + n;
+            // Read only: the pass leaves its x and v in the slot records (`sync_lone_spheres`).
+            let (x, v) = (&pos[shared.clone()], &vel[shared.clone()]);
             let (force, torque) = (&force[shared.clone()], &torque[shared.clone()]);
             let (quat, inertia_kg_m2) = (&quat[shared.clone()], &inertia_kg_m2[shared.clone()]);
             let applied_force = &applied_force[shared.clone()];
