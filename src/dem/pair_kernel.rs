@@ -165,6 +165,9 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                 sort(q * LANES + l, bits >> l & 1 == 1);
             }
         }
+        // The last few pairs of a block one at a time: padding them into a quad like a short batch
+        // made every window's loop slower (pairs 36.7-42.8 -> 46.8-60.5 ns per sphere-step, 2026-12-15,
+        // sixth session).
         let done = in_window.len() - quads.remainder().len();
         for (j, &[a, b]) in quads.remainder().iter().enumerate() {
             sort(

@@ -476,11 +476,9 @@ impl World {
         self.balls.resize(m, [0.0; 4]);
         self.kin.resize(m, SideRows::default());
         self.load.resize(m, SphereLoad::default());
+        self.wall_history_next
+            .resize(self.neighbors.wall_pairs.len());
         self.keep_springs();
-        self.wall_history_next.resize(
-            self.neighbors.wall_pairs.len(),
-            self.config.model.rolling.has_spring(),
-        );
         self.lone_spheres_in_slot_order =
             self.config.fuse_lone_sphere_phases && self.lone_spheres_in_slot_order();
         self.omega_unit = self.bodies.omega.iter().map(|&w| unit_or_zero(w)).collect();

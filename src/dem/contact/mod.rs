@@ -173,16 +173,6 @@ pub struct HistoryColumns {
 }
 
 impl HistoryColumns {
-    /// Number of contacts.
-    pub fn len(&self) -> usize {
-        self.shear_m.len()
-    }
-
-    /// True when there are no contacts.
-    pub fn is_empty(&self) -> bool {
-        self.shear_m.is_empty()
-    }
-
     /// Contact `k`'s history (a zero rolling spring without its column).
     pub fn get(&self, k: usize) -> ContactHistory {
         ContactHistory {
@@ -191,10 +181,12 @@ impl HistoryColumns {
         }
     }
 
-    /// `n` contacts, new ones with zero springs; the rolling column kept only when `spring`.
-    pub fn resize(&mut self, n: usize, spring: bool) {
+    /// `n` contacts, new ones with zero springs (the rolling column too, where there is one).
+    pub fn resize(&mut self, n: usize) {
         self.shear_m.resize(n, DVec3::ZERO);
-        self.keep_spring(spring);
+        if !self.roll_torque_nm.is_empty() {
+            self.roll_torque_nm.resize(n, DVec3::ZERO);
+        }
     }
 
     /// Gives the rolling spring a column (zero springs) when `spring`, and drops it otherwise: a model
@@ -204,14 +196,6 @@ impl HistoryColumns {
             self.roll_torque_nm = Vec::new();
         } else if self.roll_torque_nm.len() != self.shear_m.len() {
             self.roll_torque_nm.resize(self.shear_m.len(), DVec3::ZERO);
-        }
-    }
-
-    /// All contacts, borrowed for writing.
-    pub fn rows(&mut self) -> HistoryRows<'_> {
-        HistoryRows {
-            shear_m: &mut self.shear_m,
-            roll_torque_nm: &mut self.roll_torque_nm,
         }
     }
 }
@@ -226,15 +210,6 @@ pub struct HistoryRows<'a> {
 }
 
 impl HistoryRows<'_> {
-    /// Contact `k`'s history (a zero rolling spring without its column).
-    #[inline(always)]
-    pub fn get(&self, k: usize) -> ContactHistory {
-        ContactHistory {
-            shear_m: self.shear_m[k],
-            roll_torque_nm: self.roll_torque_nm.get(k).copied().unwrap_or_default(),
-        }
-    }
-
     /// Sets contact `k`'s history (its rolling spring only where there is a column).
     #[inline(always)]
     pub fn set(&mut self, k: usize, h: ContactHistory) {
@@ -741,11 +716,15 @@ mod tests {
     #[test]
     fn the_rolling_column_exists_only_with_the_spring() {
         let mut h = HistoryColumns::default();
-        h.resize(3, true);
+        h.resize(3);
+        h.keep_spring(true);
         h.roll_torque_nm[1] = DVec3::X;
         h.shear_m[1] = DVec3::Y;
-        h.resize(3, true);
+        h.keep_spring(true);
+        h.resize(4);
         assert_eq!(h.get(1).roll_torque_nm, DVec3::X);
+        assert_eq!(h.roll_torque_nm.len(), 4);
+        h.resize(3);
         h.keep_spring(false);
         assert!(h.roll_torque_nm.is_empty());
         assert_eq!(
@@ -755,7 +734,11 @@ mod tests {
                 roll_torque_nm: DVec3::ZERO
             }
         );
-        h.rows().set(
+        let mut rows = HistoryRows {
+            shear_m: &mut h.shear_m,
+            roll_torque_nm: &mut h.roll_torque_nm,
+        };
+        rows.set(
             2,
             ContactHistory {
                 shear_m: DVec3::Z,
@@ -765,6 +748,25 @@ mod tests {
         assert_eq!(h.get(2).shear_m, DVec3::Z);
         h.keep_spring(true);
         assert_eq!(h.roll_torque_nm, vec![DVec3::ZERO; 3]);
+    }
+
+    /// The packed ω/|ω| gives the bits of the lane-generic one, which the contact stages use.
+    #[test]
+    fn packed_unit_vector_is_the_lane_generic_one() {
+        for w in [
+            DVec3::new(0.3, -7.0, 1e-9),
+            DVec3::new(-0.0, 0.0, 5e-310),
+            DVec3::new(1e154, -3e153, 2e150),
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::ZERO,
+        ] {
+            let generic: DVec3 = unit_or_zero_lanes(Vec3::from(w)).into();
+            assert_eq!(
+                unit_or_zero(w).to_array().map(f64::to_bits),
+                generic.to_array().map(f64::to_bits),
+                "{w:?}"
+            );
+        }
     }
 
     /// The pair kernel's copy for the default model is compiled from this constant.
