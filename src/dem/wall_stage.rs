@@ -8,14 +8,18 @@
 
 use glam::DVec3;
 
-use crate::dem::contact::lanes::Row;
+use crate::dem::contact::lanes::{Batch, LANES, Vec3, rows, rows_with};
 use crate::dem::contact::{
-    Coefficients, ContactHistory, ContactModel, ContactSide, HistoryColumns, HistoryLanes,
-    HistoryRows, sphere_wall, sphere_wall_with_normal,
+    Coefficients, ContactHistory, ContactModel, EdemModel, HistoryColumns, HistoryLanes,
+    HistoryRows, ModelSource, Side, SideRows, sphere_point_normal, sphere_wall_with_normal,
 };
 use crate::dem::neighbor::NeighborList;
 use crate::dem::walls::{Wall, WallTouch};
 use crate::dem::world::{SphereLoad, WorldConfig};
+
+/// Wall candidates whose touch tests run before their touching ones are evaluated in lanes (a window
+/// on the stack, so nothing is allocated per step).
+const TOUCH_WINDOW: usize = 64;
 
 /// What the wall contacts of one step read; the same for every slot.
 pub(crate) struct WallStage<'a> {
@@ -54,76 +58,119 @@ impl<'a> WallStage<'a> {
         }
     }
 
-    /// The wall contacts of slot `a` (sphere state `side`, material index `material`): writes the slot's
-    /// starting load to `load` and returns the number of walls touched. Candidate c's new history goes to row `c - next.1` of `next.0`.
-    #[inline(always)]
-    pub(crate) fn slot_load(
+    /// The wall contacts of one share of slots, `a0..a0 + kin.len()` (their records `kin`, written
+    /// this step), each added to its slot's load in candidate order; the caller has zeroed the loads.
+    /// Candidate c's new history goes to row `c - next.1` of `next.0`. Returns the contacts.
+    ///
+    /// The touch tests run one candidate at a time, the touching ones then [`LANES`] at a time
+    /// through the contact model, as the pair kernel does (each lane the scalar contact's bits): one
+    /// wall contact at a time through the run-time model took about 39 ns, against about 25 for a
+    /// sphere pair with its touch test (bench bed, one thread, 2026-12-15, seventh session).
+    pub(crate) fn share_loads(
         &self,
-        a: usize,
-        side: &ContactSide,
-        material: usize,
+        a0: usize,
+        kin: &[SideRows],
         next: (&mut HistoryRows<'_>, usize),
-        load: &mut SphereLoad,
+        load: &mut [SphereLoad],
     ) -> usize {
-        let candidates = self.wall_row_start[a] as usize..self.wall_row_start[a + 1] as usize;
-        if candidates.is_empty() {
-            *load = SphereLoad::default();
-            return 0;
+        if self.model == ContactModel::EDEM {
+            self.share_loads_with::<false, _>(a0, kin, next, load, EdemModel)
+        } else if self.model.rolling_vectors() {
+            self.share_loads_with::<true, _>(a0, kin, next, load, &self.model)
+        } else {
+            self.share_loads_with::<false, _>(a0, kin, next, load, &self.model)
         }
-        // A copy for the out-of-line call: with `side` itself passed, the fused pass built every slot's
-        // side on the stack, wall candidates or not (13 stores per sphere; 2026-12-15, fifth session).
-        let side = *side;
-        self.candidates(candidates, &side, material, next, load)
     }
 
-    /// The candidates' contacts, out of line so that the gather and the fused phase share one copy: with
-    /// one copy inlined in each, the compiler left the rolling stage's branches out of line (called, not
-    /// inlined), and gather and walls took about 8 ns per sphere-step more in the bench. (The branches'
-    /// second call, which made that a judgement call, is gone too: `lanes::choose` for scalars.)
+    /// [`WallStage::share_loads`] for one model source, adding rolling torque vectors to the loads when
+    /// `ROLLING_VECTORS`.
     #[inline(never)]
-    fn candidates(
+    fn share_loads_with<const ROLLING_VECTORS: bool, M: ModelSource>(
         &self,
-        candidates: std::ops::Range<usize>,
-        side: &ContactSide,
-        material: usize,
-        (next, next_base): (&mut HistoryRows<'_>, usize),
-        load: &mut SphereLoad,
+        a0: usize,
+        kin: &[SideRows],
+        (next, c0): (&mut HistoryRows<'_>, usize),
+        load: &mut [SphereLoad],
+        model: M,
     ) -> usize {
-        let (mut force, mut torque, mut roll) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
-        let mut roll_size = 0.0;
+        let model = model.model();
+        let fields = model.side_fields();
+        let spring = model.rolling.has_spring();
+        let first = self.wall_row_start[a0] as usize;
+        let end = self.wall_row_start[a0 + kin.len()] as usize;
         let mut contacts = 0;
-        for c in candidates {
-            let wall = &self.walls[self.wall_pairs[c][1] as usize];
-            let scratch = match wall.touch(side.pos, side.radius_m) {
-                Some(WallTouch::Plane(normal, delta)) => Some(sphere_wall_with_normal(
-                    side,
-                    normal,
-                    delta,
-                    wall.velocity_m_s,
-                )),
-                Some(WallTouch::Point(p)) => sphere_wall(side, p, wall.velocity_m_s),
-                None => None,
-            };
-            let out = c - next_base;
-            let Some(mut scratch) = scratch else {
-                next.set(out, ContactHistory::default());
-                continue;
-            };
-            let p = &self.dense[material * self.n_mat + wall.material as usize];
-            let mut lanes = HistoryLanes::from(self.history.get(c));
-            let f = self.model.evaluate(p, &mut scratch, &mut lanes, self.dt_s);
-            next.set(out, lanes.into());
-            force += DVec3::from(f.force_i);
-            torque += DVec3::from(f.torque_i);
-            roll += DVec3::from(f.roll_i);
-            roll_size += f.roll_size_i;
-            contacts += 1;
+        // Touching candidates of a window: candidate, normal, overlap.
+        let mut touching = [(0usize, DVec3::ZERO, 0.0f64); TOUCH_WINDOW];
+        for start in (first..end).step_by(TOUCH_WINDOW) {
+            let mut n = 0;
+            for c in start..(start + TOUCH_WINDOW).min(end) {
+                let [a, w] = self.wall_pairs[c];
+                let ball = &kin[a as usize - a0].ball;
+                let (x, r) = (ball.vector(), ball.0[3]);
+                let touch = match self.walls[w as usize].touch(x, r) {
+                    Some(WallTouch::Plane(normal, delta)) => Some((normal, delta)),
+                    Some(WallTouch::Point(p)) => sphere_point_normal(x, r, p),
+                    None => None,
+                };
+                match touch {
+                    Some((en, delta)) => {
+                        touching[n % TOUCH_WINDOW] = (c, en, delta);
+                        n += 1;
+                    }
+                    None => next.set(c - c0, ContactHistory::default()),
+                }
+            }
+            for batch in touching[..n].chunks(LANES) {
+                let [t0, t1, t2, t3] =
+                    std::array::from_fn(|l| batch.get(l).copied().unwrap_or(batch[0]));
+                let cs = [t0.0, t1.0, t2.0, t3.0];
+                let slot = |c: usize| self.wall_pairs[c][0] as usize - a0;
+                let wall = |c: usize| &self.walls[self.wall_pairs[c][1] as usize];
+                let ks = [slot(cs[0]), slot(cs[1]), slot(cs[2]), slot(cs[3])];
+                let side =
+                    Side::from_rows([&kin[ks[0]], &kin[ks[1]], &kin[ks[2]], &kin[ks[3]]], fields);
+                let en = Vec3::gather([t0.1, t1.1, t2.1, t3.1]);
+                let delta = Batch::new([t0.2, t1.2, t2.2, t3.2]);
+                let walls = [wall(cs[0]), wall(cs[1]), wall(cs[2]), wall(cs[3])];
+                let wall_vel = Vec3::gather(walls.map(|w| w.velocity_m_s));
+                let kind =
+                    |l: usize| kin[ks[l]].material() * self.n_mat + walls[l].material as usize;
+                let kinds = [kind(0), kind(1), kind(2), kind(3)];
+                let params = if kinds.iter().all(|&q| q == kinds[0]) {
+                    Coefficients::splat(&self.dense[kinds[0]])
+                } else {
+                    Coefficients::gather(kinds.map(|q| &self.dense[q]))
+                };
+                let history = &self.history;
+                let mut lanes = HistoryLanes {
+                    shear_m: Vec3::gather(cs.map(|c| history.shear_m[c])),
+                    roll_torque_nm: if spring {
+                        Vec3::gather(cs.map(|c| history.roll_torque_nm[c]))
+                    } else {
+                        Vec3::zero()
+                    },
+                };
+                let mut scratch = sphere_wall_with_normal(&side, en, delta, wall_vel);
+                let f = model.evaluate(&params, &mut scratch, &mut lanes, self.dt_s);
+                // The rolling sizes ride in the torque rows' spare fourth value (`SphereLoad`).
+                let force = rows(f.force_i);
+                let torque = rows_with(f.torque_i, f.roll_size_i);
+                let roll = rows(f.roll_i);
+                for l in 0..batch.len() {
+                    next.shear_m[cs[l] - c0] = lanes.shear_m.lane(l);
+                    if spring {
+                        next.roll_torque_nm[cs[l] - c0] = lanes.roll_torque_nm.lane(l);
+                    }
+                    let to = &mut load[ks[l]];
+                    to.force.add(force[l]);
+                    to.torque.add(torque[l]);
+                    if ROLLING_VECTORS {
+                        to.roll.add(roll[l]);
+                    }
+                }
+                contacts += batch.len();
+            }
         }
-        *load = SphereLoad {
-            force: Row::new(force, 0.0),
-            torque: Row::new(torque, roll_size),
-            roll: Row::new(roll, 0.0),
-        };
         contacts
     }
 }

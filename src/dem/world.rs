@@ -888,7 +888,6 @@ impl World {
             .map(|((((k, g), l), h), (&(a0, _), &(c0, _)))| (a0, c0, k, g, l, h))
             .collect();
         let results = team.map_parts(parts, |(a0, c0, kin, balls, load, mut next)| {
-            let mut contacts = 0usize;
             let mut moved = false;
             // Cut to the share's length up front, as in `integrate_and_gather`: no bounds checks on
             // the slot-indexed arrays in the loop.
@@ -897,7 +896,6 @@ impl World {
             let sphere_of_slot = &sphere_of_slot[a0..a0 + n];
             let pos_at_build = &pos_at_build[a0..a0 + n];
             for k in 0..n {
-                let a = a0 + k;
                 let s = sphere_of_slot[k] as usize;
                 let b = spheres.body[s] as usize;
                 let x = spheres.pos[s];
@@ -913,8 +911,9 @@ impl World {
                 let material = spheres.material[s] as usize;
                 write_slot(&mut kin[k], &mut balls[k], &side, material);
                 moved |= (x - pos_at_build[k]).length_squared() > limit_sq;
-                contacts += stage.slot_load(a, &side, material, (&mut next, c0), &mut load[k]);
+                load[k] = SphereLoad::default();
             }
+            let contacts = stage.share_loads(a0, kin, (&mut next, c0), load);
             (contacts, moved)
         });
         results
@@ -973,7 +972,6 @@ impl World {
         let (mass_kg, pos, vel) = (&*mass_kg, &*pos, &*vel);
         let behind = self.lone_behind > 0;
         let results = team.map_parts(parts, |(a0, c0, l, kin, balls, load, mut next)| {
-            let mut contacts = 0usize;
             let mut moved = false;
             // Every array cut to this share's length up front, so that the loop needs no bounds
             // checks (each was a compare with a length spilled to the stack).
@@ -1039,8 +1037,9 @@ impl World {
                 let m = material[k] as usize;
                 write_slot(&mut kin[k], &mut balls[k], &side, m);
                 moved |= (xk - pos_at_build[k]).length_squared() > limit_sq;
-                contacts += stage.slot_load(a0 + k, &side, m, (&mut next, c0), &mut load[k]);
+                load[k] = SphereLoad::default();
             }
+            let contacts = stage.share_loads(a0, kin, (&mut next, c0), load);
             (contacts, moved)
         });
         // The body and sphere arrays' copies of x, v, ω and ω̂ are left to `sync_lone_spheres` (six

@@ -624,54 +624,61 @@ pub fn sphere_sphere<T: Real>(i: &Side<T>, j: &Side<T>) -> ContactScratch<T> {
     }
 }
 
-/// Geometry stage for a sphere against a wall surface point `closest` moving at `wall_vel`:
-/// R* = R_i, m* = m_i, en from the wall point to the centre (physics.md §1.1).
-#[inline]
-pub fn sphere_wall(i: &ContactSide, closest: DVec3, wall_vel: DVec3) -> Option<ContactScratch> {
-    let d = i.pos - closest;
+/// The normal (from the wall point to the centre) and overlap of a sphere (centre `pos`, radius
+/// `radius_m`) against a wall surface point `closest`, or `None` when they do not touch or the centre
+/// is on the point (physics.md §1.1).
+#[inline(always)]
+pub fn sphere_point_normal(pos: DVec3, radius_m: f64, closest: DVec3) -> Option<(DVec3, f64)> {
+    let d = pos - closest;
     let dist_sq = d.length_squared();
-    if dist_sq >= i.radius_m * i.radius_m || dist_sq == 0.0 {
+    if dist_sq >= radius_m * radius_m || dist_sq == 0.0 {
         return None;
     }
     let dist = dist_sq.sqrt();
-    let en = d * (1.0 / dist);
-    Some(sphere_wall_with_normal(i, en, i.radius_m - dist, wall_vel))
+    Some((d * (1.0 / dist), radius_m - dist))
 }
 
-/// Wall contact with a known normal and overlap (one-sided planes).
-#[inline]
-pub fn sphere_wall_with_normal(
-    i: &ContactSide,
-    en: DVec3,
-    delta_n: f64,
-    wall_vel: DVec3,
-) -> ContactScratch {
-    let lever_i = i.radius_m - 0.5 * delta_n;
+/// Wall contact with a known normal and overlap: R* = R_i, m* = m_i, the wall's mass infinite
+/// (physics.md §1.1). Generic over the number type, so a batch of wall contacts gives each lane the
+/// scalar contact's bits.
+#[inline(always)]
+pub fn sphere_wall_with_normal<T: Real>(
+    i: &Side<T>,
+    en: Vec3<T>,
+    delta_n: T,
+    wall_vel: Vec3<T>,
+) -> ContactScratch<T> {
+    let lever_i = i.radius_m - T::splat(0.5) * delta_n;
     let v_rel = i.vel - wall_vel;
     let vn = v_rel.dot(en);
-    let vt = v_rel - vn * en;
-    let vtr = vt - (lever_i * i.omega).cross(en);
+    let vt = v_rel - en.scale(vn);
+    let vtr = vt - i.omega.scale(lever_i).cross(en);
+    let zero = T::splat(0.0);
     ContactScratch {
-        en: en.into(),
+        en,
         delta_n_m: delta_n,
         r_eff_m: i.radius_m,
         sqrt_m_eff: i.body_mass_kg.sqrt(),
         vn_m_s: vn,
-        vtr_m_s: vtr.into(),
+        vtr_m_s: vtr,
         lever_i_m: lever_i,
-        lever_j_m: 0.0,
+        lever_j_m: zero,
         radius_i_m: i.radius_m,
-        radius_j_m: 0.0,
+        radius_j_m: zero,
         mass_i_kg: i.body_mass_kg,
-        mass_j_kg: f64::INFINITY,
-        omega_i: i.omega.into(),
+        mass_j_kg: T::splat(f64::INFINITY),
+        omega_i: i.omega,
         omega_j: Vec3::zero(),
-        omega_unit_i: i.omega_unit.into(),
+        omega_unit_i: i.omega_unit,
         omega_unit_j: Vec3::zero(),
-        com_to_contact_i: (i.pos - lever_i * en - i.body_com).into(),
+        com_to_contact_i: i.pos - en.scale(lever_i) - i.body_com,
         com_to_contact_j: Vec3::zero(),
         is_wall: true,
-        ..Default::default()
+        sqrt_r_delta: zero,
+        damping_root: zero,
+        kn_n_m: zero,
+        fn_elastic_n: zero,
+        fn_total_n: zero,
     }
 }
 
