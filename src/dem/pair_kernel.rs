@@ -28,7 +28,29 @@ pub(crate) struct PairBlock<'a> {
     /// The first slot of `load`.
     pub(crate) load_base: usize,
     /// The loads of the slots the block's pairs can touch.
-    pub(crate) load: &'a mut [SphereLoad],
+    pub(crate) load: BlockLoads<'a>,
+}
+
+/// The loads a block's pairs write, from its first slot on: in one slice (`next` empty), or in two that
+/// follow each other in slot order, the block's own slots and the next block's, as the pair phases
+/// lock them when even and odd blocks run in one job (`world.rs`). A pair's first slot is always the
+/// block's own.
+pub(crate) struct BlockLoads<'a> {
+    /// Loads from the block's first slot on.
+    pub(crate) own: &'a mut [SphereLoad],
+    /// The loads after `own`'s.
+    pub(crate) next: &'a mut [SphereLoad],
+}
+
+impl BlockLoads<'_> {
+    /// The load `i` slots after the block's first.
+    #[inline(always)]
+    fn at(&mut self, i: usize) -> &mut SphereLoad {
+        match i.checked_sub(self.own.len()) {
+            None => &mut self.own[i],
+            Some(j) => &mut self.next[j],
+        }
+    }
 }
 
 /// Pairs the batched kernel tests for contact before it evaluates the touching ones [`LANES`] at a
@@ -128,7 +150,7 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
         pairs,
         history,
         load_base,
-        load,
+        mut load,
     } = block;
     let mut contacts = 0usize;
     let mut worst = (0.0, usize::MAX);
@@ -216,10 +238,10 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                     worst = (lane(frac, l), first_pair + k);
                 }
                 let [a, b] = pairs[k].map(|s| s as usize - load_base);
-                let la = &mut load[a];
+                let la = &mut load.own[a];
                 la.force.add(force[l]);
                 la.torque.add(torque_i[l]);
-                let lb = &mut load[b];
+                let lb = load.at(b);
                 lb.force.sub(force[l]);
                 lb.torque.add(torque_j[l]);
             }
@@ -227,8 +249,8 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                 let (roll_i, roll_j) = (rows(f.roll_i), rows(f.roll_j));
                 for (l, &k) in ks.iter().enumerate().take(batch.len()) {
                     let [a, b] = pairs[k].map(|s| s as usize - load_base);
-                    load[a].roll.add(roll_i[l]);
-                    load[b].roll.add(roll_j[l]);
+                    load.own[a].roll.add(roll_i[l]);
+                    load.at(b).roll.add(roll_j[l]);
                 }
             }
             contacts += batch.len();

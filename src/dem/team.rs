@@ -142,11 +142,21 @@ impl Team {
                 .unwrap_or_else(std::sync::PoisonError::into_inner);
             shared.wake.notify_all();
         }
-        {
+        let mine = {
             let _wait = WaitForWorkers(shared);
-            f(0);
+            // Flagged before the wait, so that a worker waiting on this share's work (`Team::wait_for`)
+            // gives up instead of waiting forever.
+            let mine = catch_unwind(AssertUnwindSafe(|| f(0)));
+            if mine.is_err() {
+                shared.panicked.store(true, Ordering::SeqCst);
+            }
+            mine
+        };
+        let worker_panicked = shared.panicked.swap(false, Ordering::SeqCst);
+        if let Err(payload) = mine {
+            std::panic::resume_unwind(payload);
         }
-        if shared.panicked.swap(false, Ordering::SeqCst) {
+        if worker_panicked {
             panic!("a step worker thread panicked");
         }
     }
@@ -196,32 +206,55 @@ impl Team {
         ranges: &[(usize, usize)],
         f: impl Fn(&mut A, T) + Sync,
     ) -> Vec<A> {
+        self.fold_in_waves(vec![(items, ranges.to_vec())], f)
+    }
+
+    /// [`Team::fold_from_both_ends`] over several waves of items in one job: each worker claims from its
+    /// range of the first wave until that range is empty, then from its range of the next, with no
+    /// barrier between the waves. An item that needs items of an earlier wave done waits for them
+    /// itself ([`Team::wait_for`]). A team of one folds the waves in order, each range in order.
+    pub fn fold_in_waves<T: Send, A: Send + Default>(
+        &self,
+        waves: Vec<(Vec<T>, Vec<(usize, usize)>)>,
+        f: impl Fn(&mut A, T) + Sync,
+    ) -> Vec<A> {
         if self.size == 1 {
-            // Alone, in order through its range: no claims, no locks.
-            let (front, back) = ranges.first().copied().unwrap_or((0, 0));
+            // Alone, in order through its ranges: no claims, no locks.
             let mut acc = A::default();
-            for item in items.into_iter().take(back).skip(front) {
-                f(&mut acc, item);
+            for (items, ranges) in waves {
+                let (front, back) = ranges.first().copied().unwrap_or((0, 0));
+                for item in items.into_iter().take(back).skip(front) {
+                    f(&mut acc, item);
+                }
             }
             return vec![acc];
         }
-        let items: Vec<Mutex<Option<T>>> = items.into_iter().map(|p| Mutex::new(Some(p))).collect();
-        let ends: Vec<RangeEnds> = ranges.iter().map(|&(a, b)| RangeEnds::new(a, b)).collect();
+        let waves: Vec<(Vec<Mutex<Option<T>>>, Vec<RangeEnds>)> = waves
+            .into_iter()
+            .map(|(items, ranges)| {
+                (
+                    items.into_iter().map(|p| Mutex::new(Some(p))).collect(),
+                    ranges.iter().map(|&(a, b)| RangeEnds::new(a, b)).collect(),
+                )
+            })
+            .collect();
         let outbox: Vec<Mutex<Option<A>>> = (0..self.size).map(|_| Mutex::new(None)).collect();
         self.run(|w| {
-            let Some(range) = ends.get(w / 2) else {
-                return;
-            };
             let from_back = w % 2 == 1;
             let mut acc = A::default();
-            while let Some(i) = range.claim(from_back) {
-                let item = items.get(i).and_then(|m| {
-                    m.lock()
-                        .unwrap_or_else(std::sync::PoisonError::into_inner)
-                        .take()
-                });
-                if let Some(item) = item {
-                    f(&mut acc, item);
+            for (items, ends) in &waves {
+                let Some(range) = ends.get(w / 2) else {
+                    continue;
+                };
+                while let Some(i) = range.claim(from_back) {
+                    let item = items.get(i).and_then(|m| {
+                        m.lock()
+                            .unwrap_or_else(std::sync::PoisonError::into_inner)
+                            .take()
+                    });
+                    if let Some(item) = item {
+                        f(&mut acc, item);
+                    }
                 }
             }
             if let Some(slot) = outbox.get(w) {
@@ -237,6 +270,30 @@ impl Team {
                     .unwrap_or_else(std::sync::PoisonError::into_inner)
             })
             .collect()
+    }
+
+    /// Within a job, spins (yielding its core now and then once the wait gets long) until `ready()`;
+    /// false, without waiting further, once a share of the job has panicked (the work waited for may
+    /// then never be done; the caller re-raises the panic), and at once in a team of one.
+    pub fn wait_for(&self, ready: impl Fn() -> bool) -> bool {
+        if self.size == 1 {
+            // Nothing else runs: what is not ready now never will be.
+            return ready();
+        }
+        let start = Instant::now();
+        let mut spins = 0u32;
+        while !ready() {
+            if self.shared.panicked.load(Ordering::Acquire) {
+                return false;
+            }
+            spins = spins.wrapping_add(1);
+            if spins % 256 == 0 && start.elapsed() > YIELD_AFTER {
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
+        }
+        true
     }
 }
 
@@ -439,6 +496,66 @@ mod tests {
                 let (sum, count) = accs.iter().fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
                 assert_eq!((sum, count), ((n * (n - 1) / 2) as u64, n));
             }
+        }
+    }
+
+    /// The second wave's items wait for first-wave items that other workers may hold (as odd pair blocks
+    /// wait for their even neighbours), and every item runs once, after the items it waits for.
+    #[test]
+    fn waves_run_without_a_barrier_and_waits_are_met() {
+        for size in 1..=3 {
+            let team = Team::new(size).expect("spawn");
+            let n = 40;
+            let ranges = balanced_ranges(n, size.div_ceil(2), |_| 1);
+            for _ in 0..50 {
+                let done: Vec<AtomicBool> = (0..n).map(|_| AtomicBool::new(false)).collect();
+                let late = AtomicUsize::new(0);
+                let accs = team.fold_in_waves(
+                    vec![
+                        ((0..n).collect(), ranges.clone()),
+                        ((n..2 * n).collect(), ranges.clone()),
+                    ],
+                    |count: &mut usize, item: usize| {
+                        if let Some(i) = item.checked_sub(n) {
+                            // Second wave: wait for this item's first-wave neighbours and itself.
+                            let ready =
+                                |j: usize| done.get(j).is_none_or(|d| d.load(Ordering::Acquire));
+                            let met = || ready(i) && ready(i + 1) && (i == 0 || ready(i - 1));
+                            // A deadline, so that a broken wave order fails instead of hanging.
+                            let start = Instant::now();
+                            team.wait_for(|| met() || start.elapsed() > Duration::from_secs(10));
+                            assert!(met(), "item {i} of the second wave ran too early");
+                            late.fetch_add(1, Ordering::Relaxed);
+                        } else {
+                            assert!(!done[item].swap(true, Ordering::AcqRel), "{item} twice");
+                        }
+                        *count += 1;
+                    },
+                );
+                assert_eq!(accs.iter().sum::<usize>(), 2 * n);
+                assert_eq!(late.load(Ordering::Relaxed), n);
+            }
+        }
+    }
+
+    /// A share that waits for work of a share that panicked gives up instead of hanging, whichever
+    /// share panics (the caller's or a spawned worker's), and the panic reaches the caller.
+    #[test]
+    fn a_wait_on_a_panicked_share_gives_up() {
+        for bad in 0..2 {
+            let team = Team::new(2).expect("spawn");
+            let never = AtomicBool::new(false);
+            let gave_up = AtomicUsize::new(0);
+            let r = catch_unwind(AssertUnwindSafe(|| {
+                team.run(|w| {
+                    assert!(w != bad, "boom");
+                    if !team.wait_for(|| never.load(Ordering::Acquire)) {
+                        gave_up.fetch_add(1, Ordering::Relaxed);
+                    }
+                });
+            }));
+            assert!(r.is_err());
+            assert_eq!(gave_up.load(Ordering::Relaxed), 1);
         }
     }
 

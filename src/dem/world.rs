@@ -23,6 +23,7 @@
 //! result is bit-identical with any number of threads.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use glam::{DMat3, DVec3};
@@ -38,7 +39,7 @@ use crate::dem::contact::{
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::PairTable;
 use crate::dem::neighbor::NeighborList;
-use crate::dem::pair_kernel::{PairBlock, pair_block};
+use crate::dem::pair_kernel::{BlockLoads, PairBlock, pair_block};
 use crate::dem::renumber;
 use crate::dem::team::{Team, balanced_ranges};
 use crate::dem::wall_stage::WallStage;
@@ -212,6 +213,19 @@ struct Shares {
     wall_candidates: Vec<(usize, usize)>,
     /// The two pair phases (even blocks, odd blocks).
     phases: [PairPhase; 2],
+    /// Per block of the neighbour list: its pair range, and its own slot range (its first slot to the
+    /// next block's), for the pair phases run in one job.
+    block_pairs: Vec<(usize, usize)>,
+    block_slots: Vec<(usize, usize)>,
+}
+
+/// One block of a pair phase run in one job, before it has locked its loads.
+struct PairTask<'a> {
+    block: usize,
+    first_pair: usize,
+    pairs: &'a [[u32; 2]],
+    history: HistoryRows<'a>,
+    load_base: usize,
 }
 
 /// One pair phase's blocks: per block its pair range and the slot range its pairs can touch, and per
@@ -558,6 +572,15 @@ impl World {
         let m = nl.slots();
         let n_blocks = nl.blocks.len().saturating_sub(1);
         let bound = |k: usize| nl.blocks.get(k).map_or(m, |&b| b as usize);
+        sh.block_pairs = (0..n_blocks)
+            .map(|k| {
+                (
+                    nl.row_start[bound(k)] as usize,
+                    nl.row_start[bound(k + 1)] as usize,
+                )
+            })
+            .collect();
+        sh.block_slots = (0..n_blocks).map(|k| (bound(k), bound(k + 1))).collect();
         for (parity, phase) in sh.phases.iter_mut().enumerate() {
             let blocks: Vec<usize> = (parity..n_blocks).step_by(2).collect();
             phase.pairs = blocks
@@ -1080,8 +1103,12 @@ impl World {
         self.last_wall_contacts = wall_contacts;
 
         let mut tally = PairTally::default();
-        for parity in 0..2 {
-            tally.add(self.pair_phase(team, parity));
+        if team.size() == 1 {
+            for parity in 0..2 {
+                tally.add(self.pair_phase(team, parity));
+            }
+        } else {
+            tally = self.pair_phases_in_one_job(team);
         }
         self.last_pair_contacts = tally.contacts;
         self.worst_pair_overlap = tally.worst;
@@ -1107,7 +1134,10 @@ impl World {
                 pairs: &pairs[p0..p1],
                 history,
                 load_base: l0,
-                load,
+                load: BlockLoads {
+                    own: load,
+                    next: &mut [],
+                },
             })
             .collect();
         // Measured 2026-12-15 with fixed shares weighed by contacts (a throwaway build timing each
@@ -1118,6 +1148,90 @@ impl World {
             team.fold_from_both_ends(blocks, &phase.workers, |t: &mut PairTally, block| {
                 t.add(pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt).into());
             });
+        tallies
+            .into_iter()
+            .fold(PairTally::default(), |mut sum, t| {
+                sum.add(t);
+                sum
+            })
+    }
+
+    /// Both pair phases in one team job: every worker takes its even blocks, then its odd ones, and an
+    /// odd block waits until its two even neighbours are done, so each slot's load takes its sums in the
+    /// order the two phases give them, the same bits, without the barrier between the phases. Each
+    /// block locks its own loads and the next block's (in that order; with the waits, no two blocks
+    /// ever contend for a lock).
+    fn pair_phases_in_one_job(&mut self, team: &Team) -> PairTally {
+        let dt = self.config.dt_s;
+        let model = self.config.model;
+        let n_mat = self.table.len();
+        let dense = &self.dense;
+        let (kin, balls, one_kind) = (&self.kin, &self.balls, self.one_pair_kind);
+        let nl = &mut self.neighbors;
+        let sh = &self.shares;
+        let segments: Vec<std::sync::Mutex<&mut [SphereLoad]>> =
+            split_ranges(&mut self.load, &sh.block_slots)
+                .into_iter()
+                .map(std::sync::Mutex::new)
+                .collect();
+        let done: Vec<AtomicBool> = sh
+            .block_slots
+            .iter()
+            .map(|_| AtomicBool::new(false))
+            .collect();
+        let mut histories = split_history(&mut nl.history, &sh.block_pairs).into_iter();
+        let pairs = &nl.pairs;
+        let mut waves: [Vec<PairTask<'_>>; 2] = [Vec::new(), Vec::new()];
+        for (k, &(p0, p1)) in sh.block_pairs.iter().enumerate() {
+            let Some(history) = histories.next() else {
+                break;
+            };
+            waves[k % 2].push(PairTask {
+                block: k,
+                first_pair: p0,
+                pairs: &pairs[p0..p1],
+                history,
+                load_base: sh.block_slots[k].0,
+            });
+        }
+        let [even, odd] = waves;
+        let waves = vec![
+            (even, sh.phases[0].workers.clone()),
+            (odd, sh.phases[1].workers.clone()),
+        ];
+        let lock = |k: usize| {
+            segments
+                .get(k)
+                .map(|m| m.lock().unwrap_or_else(std::sync::PoisonError::into_inner))
+        };
+        let tallies = team.fold_in_waves(waves, |t: &mut PairTally, task: PairTask<'_>| {
+            let k = task.block;
+            let is_done = |j: Option<usize>| {
+                j.and_then(|j| done.get(j))
+                    .is_none_or(|d| d.load(Ordering::Acquire))
+            };
+            if k % 2 == 1 && !team.wait_for(|| is_done(k.checked_sub(1)) && is_done(Some(k + 1))) {
+                return;
+            }
+            let (Some(mut own), mut next) = (lock(k), lock(k + 1)) else {
+                return;
+            };
+            let block = PairBlock {
+                first_pair: task.first_pair,
+                pairs: task.pairs,
+                history: task.history,
+                load_base: task.load_base,
+                load: BlockLoads {
+                    own: &mut own,
+                    next: next.as_deref_mut().map_or(&mut [], |s| &mut **s),
+                },
+            };
+            t.add(pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt).into());
+            drop((own, next));
+            if let Some(d) = done.get(k) {
+                d.store(true, Ordering::Release);
+            }
+        });
         tallies
             .into_iter()
             .fold(PairTally::default(), |mut sum, t| {
