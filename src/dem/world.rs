@@ -5,11 +5,12 @@
 //!    elements placed;
 //! 2. removal below the kill plane; a neighbour-list rebuild when walls were added or moved more than
 //!    skin/2;
-//! 3. per slot (spatial order): the sphere states gathered into one compact array, the rebuild check
-//!    (a sphere moved more than skin/2), and the sphere–wall contacts of the wall candidates, which start
-//!    the slot's load (`wall_stage.rs`);
-//! 4. sphere–sphere contacts block by block, even blocks then odd blocks (neighbor.rs), each contact
-//!    added to both slots' loads;
+//! 3. per slot (spatial order): the sphere states gathered into one compact array and the rebuild
+//!    check (a sphere moved more than skin/2); then per share, the sphere–wall contacts of its wall
+//!    candidates, four at a time, which start the slots' loads (`wall_stage.rs`);
+//! 4. sphere–sphere contacts block by block, even blocks before their odd neighbours (neighbor.rs; with
+//!    two threads or more, both in one team job, an odd block waiting for its two even neighbours),
+//!    each contact added to both slots' loads;
 //! 5. per body: loads summed over its spheres in sphere order (rolling torques given as sizes times the
 //!    body's ω̂), gravity, the optional rolling limiter, the second half kick.
 //!
