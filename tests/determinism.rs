@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use glam::{DQuat, DVec3};
+use repose::dem::contact::{ContactModel, EpsdOptions, RollingModel};
 use repose::dem::walls::{Wall, WallShape};
 use repose::dem::world::StopWhen;
 use repose::dem::{
@@ -416,4 +417,49 @@ fn kill_plane_in_the_fused_pass_gives_the_same_bits() {
     );
     assert_eq!(removed_fused, removed_separate);
     assert_eq!(state_hash(&fused), state_hash(&separate));
+}
+
+/// Models that give rolling torque vectors keep them in rows apart from the slot loads, which the pair
+/// phases (in one job with two threads or more), the wall stage and both body paths write and read:
+/// the same bits with 1, 2 and 3 threads, fused or separate, for lone spheres and for clumps.
+#[test]
+fn rolling_vector_models_give_the_same_bits() {
+    const STEPS: u64 = 1200;
+    let models = [
+        ContactModel::liggghts(),
+        ContactModel {
+            rolling: RollingModel::Epsd(EpsdOptions::default()),
+            ..ContactModel::default()
+        },
+    ];
+    let run = |threads: usize, clumps: bool, fused: bool, model: ContactModel| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut w = scene(true, clumps, fused);
+            w.config.model = model;
+            let mut contacts = 0;
+            while w.steps < STEPS {
+                w.run_steps(7.min(STEPS - w.steps));
+                contacts = contacts.max(w.last_pair_contacts + w.last_wall_contacts);
+            }
+            (state_hash(&w), contacts)
+        })
+    };
+    for model in models {
+        assert!(model.rolling_vectors(), "{model:?}");
+        for clumps in [false, true] {
+            let (reference, contacts) = run(1, clumps, false, model);
+            assert!(contacts > 50, "at most {contacts} contacts: nothing tested");
+            for (threads, fused) in [(1, true), (2, true), (3, true), (2, false), (3, false)] {
+                assert_eq!(
+                    run(threads, clumps, fused, model).0,
+                    reference,
+                    "{model:?}, clumps {clumps}, {threads} threads, fused {fused}"
+                );
+            }
+        }
+    }
 }

@@ -4,6 +4,7 @@
 
 use glam::{DQuat, DVec3};
 
+use crate::dem::contact::lanes::Row;
 use crate::dem::world::{RollingLimiter, SphereLoad};
 
 /// A body's contact loads summed over its spheres, in sphere order: force (N), torque about the body
@@ -19,11 +20,12 @@ pub(crate) struct LoadSums {
 
 impl LoadSums {
     /// A body's sums over its spheres, in sphere order: `slots` are its spheres' slots (an index past
-    /// `load`, as for a sphere left out of the layout, adds nothing), `sphere_pos_m` their centres, and
-    /// `body_pos_m` the body's centre.
+    /// the loads, as for a sphere left out of the layout, adds nothing), `sphere_pos_m` their centres,
+    /// and `body_pos_m` the body's centre. `load`: the slots' loads and their rolling-vector rows (empty
+    /// for a model without rolling vectors).
     #[inline(always)]
     pub(crate) fn of_body(
-        load: &[SphereLoad],
+        (load, roll): (&[SphereLoad], &[Row]),
         slots: &[u32],
         sphere_pos_m: &[DVec3],
         body_pos_m: DVec3,
@@ -31,31 +33,33 @@ impl LoadSums {
         let mut sums = Self::default();
         for (&slot, &x) in slots.iter().zip(sphere_pos_m) {
             if let Some(acc) = load.get(slot as usize) {
-                sums.add(acc, x - body_pos_m);
+                sums.add(acc, roll.get(slot as usize), x - body_pos_m);
             }
         }
         sums
     }
 
     /// Adds the load of a sphere centred on its body (a lone sphere): [`LoadSums::add`] with a zero arm,
-    /// whose arm × F adds a zero to the torque; the rolling-vector row only when the model gives such
-    /// vectors (otherwise it holds zeros).
+    /// whose arm × F adds a zero to the torque. `roll`: its rolling-vector row, for a model that gives
+    /// such vectors (without, the sum stays +0, as adding the zero row would leave it).
     #[inline(always)]
-    pub(crate) fn add_at_centre(&mut self, load: &SphereLoad, rolling_vectors: bool) {
-        if rolling_vectors {
-            self.roll += load.roll.vector();
+    pub(crate) fn add_at_centre(&mut self, load: &SphereLoad, roll: Option<&Row>) {
+        if let Some(r) = roll {
+            self.roll += r.vector();
         }
         self.roll_size += load.torque.0[3];
         self.force += load.force.vector();
         self.torque += load.torque.vector();
     }
 
-    /// Adds one sphere's load; `arm_m` = sphere centre − body centre, so the force adds arm × F to the
-    /// torque about the body centre.
+    /// Adds one sphere's load (and its rolling-vector row, for a model that gives them); `arm_m` =
+    /// sphere centre − body centre, so the force adds arm × F to the torque about the body centre.
     #[inline(always)]
-    pub(crate) fn add(&mut self, load: &SphereLoad, arm_m: DVec3) {
+    pub(crate) fn add(&mut self, load: &SphereLoad, roll: Option<&Row>, arm_m: DVec3) {
         let force = load.force.vector();
-        self.roll += load.roll.vector();
+        if let Some(r) = roll {
+            self.roll += r.vector();
+        }
         self.roll_size += load.torque.0[3];
         self.force += force;
         self.torque += arm_m.cross(force) + load.torque.vector();

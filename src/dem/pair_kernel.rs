@@ -10,7 +10,7 @@
 
 use glam::DVec3;
 
-use crate::dem::contact::lanes::{Batch, LANES, Vec3, lane, rows, rows_with};
+use crate::dem::contact::lanes::{Batch, LANES, Row, Vec3, lane, rows, rows_with};
 use crate::dem::contact::{
     Coefficients, ContactModel, EdemModel, HistoryLanes, HistoryRows, ModelSource, Side, SideRows,
     sphere_sphere, spheres_touch, spheres_touch_lanes,
@@ -31,24 +31,53 @@ pub(crate) struct PairBlock<'a> {
     pub(crate) load: BlockLoads<'a>,
 }
 
-/// The loads a block's pairs write, from its first slot on: in one slice (`next` empty), or in two that
+/// The loads of a run of slots, and their rolling-vector rows (empty for a model without rolling
+/// vectors).
+#[derive(Default)]
+pub(crate) struct LoadRows<'a> {
+    /// The slots' loads.
+    pub(crate) sums: &'a mut [SphereLoad],
+    /// The slots' rolling-vector rows, or empty.
+    pub(crate) roll: &'a mut [Row],
+}
+
+impl LoadRows<'_> {
+    /// The same rows, borrowed for a shorter time.
+    pub(crate) fn reborrow(&mut self) -> LoadRows<'_> {
+        LoadRows {
+            sums: self.sums,
+            roll: self.roll,
+        }
+    }
+}
+
+/// The loads a block's pairs write, from its first slot on: in one run (`next` empty), or in two that
 /// follow each other in slot order, the block's own slots and the next block's, as the pair phases
 /// lock them when even and odd blocks run in one job (`world.rs`). A pair's first slot is always the
 /// block's own.
 pub(crate) struct BlockLoads<'a> {
     /// Loads from the block's first slot on.
-    pub(crate) own: &'a mut [SphereLoad],
+    pub(crate) own: LoadRows<'a>,
     /// The loads after `own`'s.
-    pub(crate) next: &'a mut [SphereLoad],
+    pub(crate) next: LoadRows<'a>,
 }
 
 impl BlockLoads<'_> {
     /// The load `i` slots after the block's first.
     #[inline(always)]
     fn at(&mut self, i: usize) -> &mut SphereLoad {
-        match i.checked_sub(self.own.len()) {
-            None => &mut self.own[i],
-            Some(j) => &mut self.next[j],
+        match i.checked_sub(self.own.sums.len()) {
+            None => &mut self.own.sums[i],
+            Some(j) => &mut self.next.sums[j],
+        }
+    }
+
+    /// The rolling-vector row `i` slots after the block's first.
+    #[inline(always)]
+    fn roll_at(&mut self, i: usize) -> &mut Row {
+        match i.checked_sub(self.own.sums.len()) {
+            None => &mut self.own.roll[i],
+            Some(j) => &mut self.next.roll[j],
         }
     }
 }
@@ -238,7 +267,7 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                     worst = (lane(frac, l), first_pair + k);
                 }
                 let [a, b] = pairs[k].map(|s| s as usize - load_base);
-                let la = &mut load.own[a];
+                let la = &mut load.own.sums[a];
                 la.force.add(force[l]);
                 la.torque.add(torque_i[l]);
                 let lb = load.at(b);
@@ -249,8 +278,8 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                 let (roll_i, roll_j) = (rows(f.roll_i), rows(f.roll_j));
                 for (l, &k) in ks.iter().enumerate().take(batch.len()) {
                     let [a, b] = pairs[k].map(|s| s as usize - load_base);
-                    load.own[a].roll.add(roll_i[l]);
-                    load.at(b).roll.add(roll_j[l]);
+                    load.own.roll[a].add(roll_i[l]);
+                    load.roll_at(b).add(roll_j[l]);
                 }
             }
             contacts += batch.len();

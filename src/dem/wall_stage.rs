@@ -14,8 +14,9 @@ use crate::dem::contact::{
     HistoryRows, ModelSource, Side, SideRows, sphere_point_normal, sphere_wall_with_normal,
 };
 use crate::dem::neighbor::NeighborList;
+use crate::dem::pair_kernel::LoadRows;
 use crate::dem::walls::{Wall, WallTouch};
-use crate::dem::world::{SphereLoad, WorldConfig};
+use crate::dem::world::WorldConfig;
 
 /// Wall candidates whose touch tests run before their touching ones are evaluated in lanes (a window
 /// on the stack, so nothing is allocated per step).
@@ -71,7 +72,7 @@ impl<'a> WallStage<'a> {
         a0: usize,
         kin: &[SideRows],
         next: (&mut HistoryRows<'_>, usize),
-        load: &mut [SphereLoad],
+        load: LoadRows<'_>,
     ) -> usize {
         if self.model == ContactModel::EDEM {
             self.share_loads_with::<false, _>(a0, kin, next, load, EdemModel)
@@ -90,7 +91,10 @@ impl<'a> WallStage<'a> {
         a0: usize,
         kin: &[SideRows],
         (next, c0): (&mut HistoryRows<'_>, usize),
-        load: &mut [SphereLoad],
+        LoadRows {
+            sums: load,
+            roll: roll_load,
+        }: LoadRows<'_>,
         model: M,
     ) -> usize {
         let model = model.model();
@@ -165,7 +169,7 @@ impl<'a> WallStage<'a> {
                     to.force.add(force[l]);
                     to.torque.add(torque[l]);
                     if ROLLING_VECTORS {
-                        to.roll.add(roll[l]);
+                        roll_load[ks[l]].add(roll[l]);
                     }
                 }
                 contacts += batch.len();

@@ -40,7 +40,7 @@ use crate::dem::contact::{
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::PairTable;
 use crate::dem::neighbor::NeighborList;
-use crate::dem::pair_kernel::{BlockLoads, PairBlock, pair_block};
+use crate::dem::pair_kernel::{BlockLoads, LoadRows, PairBlock, pair_block};
 use crate::dem::renumber;
 use crate::dem::team::{Team, balanced_ranges};
 use crate::dem::wall_stage::WallStage;
@@ -141,8 +141,12 @@ impl StopWhen {
 const TOUCHING_PAIR_WEIGHT: u64 = 9;
 
 /// Contact loads summed onto one sphere (slot order), in rows so that the pair kernel adds a lane's
-/// result with one vector operation per quantity.
+/// result with one vector operation per quantity; one cache line per slot. The rolling torque vectors of
+/// the models that give them are kept apart (`World::roll_load`): with them in a third row, half the
+/// slots' loads spanned two lines, and a build that left them out was 2–3 ns per sphere-step faster
+/// (bench, one thread, 2026-12-15, seventh session).
 #[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(64))]
 pub(crate) struct SphereLoad {
     /// Force, N (fourth value zero).
     pub(crate) force: Row,
@@ -150,8 +154,6 @@ pub(crate) struct SphereLoad {
     /// torque sizes of a model whose rolling torques lie along the body's ω̂ (N·m, `RollingTorques`):
     /// the body's rolling torque then has that size times its ω̂.
     pub(crate) torque: Row,
-    /// Rolling torque on the sphere's body of a model that gives vectors, N·m (fourth value zero).
-    pub(crate) roll: Row,
 }
 
 /// Wall-clock time spent in each phase since the world was made.
@@ -275,6 +277,9 @@ pub struct World {
     /// reading the records instead is 4 ns per sphere-step slower).
     balls: Vec<[f64; 4]>,
     load: Vec<SphereLoad>,
+    /// Per slot, the rolling torque on the sphere's body of a model that gives vectors
+    /// (`ContactModel::rolling_vectors`), N·m (fourth value zero); empty for the other models.
+    roll_load: Vec<Row>,
     /// The wall candidates' histories written by this step's gather, aligned with
     /// `neighbors.wall_history` (which holds the last step's) and swapped with it once the layout is
     /// final (`wall_stage.rs`).
@@ -328,6 +333,15 @@ fn split_ranges<'a, T>(mut s: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a
     out
 }
 
+/// [`split_ranges`], or empty slices for an empty `v` (a per-slot array the model does not use).
+fn split_or_empty<'a, T>(v: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a mut [T]> {
+    if v.is_empty() {
+        ranges.iter().map(|_| <&mut [T]>::default()).collect()
+    } else {
+        split_ranges(v, ranges)
+    }
+}
+
 /// [`split_ranges`] for both columns of a history (the rolling spring's empty ones when it has none).
 fn split_history<'a>(h: &'a mut HistoryColumns, ranges: &[(usize, usize)]) -> Vec<HistoryRows<'a>> {
     let shear = split_ranges(&mut h.shear_m, ranges);
@@ -367,6 +381,7 @@ impl World {
             kin: Vec::new(),
             balls: Vec::new(),
             load: Vec::new(),
+            roll_load: Vec::new(),
             wall_history_next: HistoryColumns::default(),
             lone_spheres_in_slot_order: false,
             lone_behind: 0,
@@ -491,6 +506,7 @@ impl World {
         self.balls.resize(m, [0.0; 4]);
         self.kin.resize(m, SideRows::default());
         self.load.resize(m, SphereLoad::default());
+        self.keep_roll_load();
         self.wall_history_next
             .resize(self.neighbors.wall_pairs.len());
         self.keep_springs();
@@ -648,8 +664,9 @@ impl World {
         stop: impl Fn(&World) -> bool,
     ) -> (bool, bool) {
         let team = self.team();
-        // A model changed between steps may have gained or lost the rolling spring.
+        // A model changed between steps may have gained or lost the rolling spring or vectors.
         self.keep_springs();
+        self.keep_roll_load();
         // A pending kick reads the loads by the last step's slots, so the layout must still stand: a
         // step ends on its final layout, and run_steps lets nothing change it between two steps.
         debug_assert!(
@@ -723,6 +740,15 @@ impl World {
         }
     }
 
+    /// Keeps a rolling-vector row per slot exactly when the model gives rolling vectors (new rows zero).
+    fn keep_roll_load(&mut self) {
+        if !self.config.model.rolling_vectors() {
+            self.roll_load = Vec::new();
+        } else if self.roll_load.len() != self.load.len() {
+            self.roll_load.resize(self.load.len(), Row::default());
+        }
+    }
+
     /// Gives the histories a rolling spring column exactly when the model has that spring.
     fn keep_springs(&mut self) {
         let spring = self.config.model.rolling.has_spring();
@@ -746,7 +772,8 @@ impl World {
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let forcing = self.forcing();
-        let (load, slot_of_sphere) = (&self.load, &self.neighbors.slot_of_sphere);
+        let (load, roll_load) = (&self.load, &self.roll_load);
+        let slot_of_sphere = &self.neighbors.slot_of_sphere;
         let scheme = self.config.rotation;
         let (ranges, sphere_ranges) = (&self.shares.bodies, &self.shares.spheres);
         let Bodies {
@@ -803,7 +830,7 @@ impl World {
                 // unread, so it is not formed.
                 let (f, t) = if pending_kick {
                     let sums = LoadSums::of_body(
-                        load,
+                        (load, roll_load),
                         &slot_of_sphere[spheres.clone()],
                         &sx[spheres.start - s0..spheres.end - s0],
                         x[k],
@@ -907,16 +934,18 @@ impl World {
             .into_iter()
             .zip(split_ranges(&mut self.balls, ranges))
             .zip(split_ranges(&mut self.load, ranges))
+            .zip(split_or_empty(&mut self.roll_load, ranges))
             .zip(split_history(&mut self.wall_history_next, wall_ranges))
             .zip(ranges.iter().zip(wall_ranges))
-            .map(|((((k, g), l), h), (&(a0, _), &(c0, _)))| (a0, c0, k, g, l, h))
+            .map(|(((((k, g), l), r), h), (&(a0, _), &(c0, _)))| (a0, c0, k, g, (l, r), h))
             .collect();
-        let results = team.map_parts(parts, |(a0, c0, kin, balls, load, mut next)| {
+        let results = team.map_parts(parts, |(a0, c0, kin, balls, (load, roll), mut next)| {
             let mut moved = false;
             // Cut to the share's length up front, as in `integrate_and_gather`: no bounds checks on
             // the slot-indexed arrays in the loop.
             let n = kin.len();
             let (balls, load) = (&mut balls[..n], &mut load[..n]);
+            roll.fill(Row::default());
             let sphere_of_slot = &sphere_of_slot[a0..a0 + n];
             let pos_at_build = &pos_at_build[a0..a0 + n];
             for k in 0..n {
@@ -937,7 +966,8 @@ impl World {
                 moved |= (x - pos_at_build[k]).length_squared() > limit_sq;
                 load[k] = SphereLoad::default();
             }
-            let contacts = stage.share_loads(a0, kin, (&mut next, c0), load);
+            let loads = LoadRows { sums: load, roll };
+            let contacts = stage.share_loads(a0, kin, (&mut next, c0), loads);
             (contacts, moved)
         });
         results
@@ -984,7 +1014,11 @@ impl World {
                 .into_iter()
                 .zip(split_ranges(&mut self.kin, ranges))
                 .zip(split_ranges(&mut self.balls, ranges))
-                .zip(split_ranges(&mut self.load, ranges))
+                .zip(
+                    split_ranges(&mut self.load, ranges)
+                        .into_iter()
+                        .zip(split_or_empty(&mut self.roll_load, ranges)),
+                )
                 .zip(
                     split_history(&mut self.wall_history_next, wall_ranges)
                         .into_iter()
@@ -995,13 +1029,19 @@ impl World {
         }
         let (mass_kg, pos, vel) = (&*mass_kg, &*pos, &*vel);
         let behind = self.lone_behind > 0;
-        let results = team.map_parts(parts, |(a0, c0, l, kin, balls, load, mut next)| {
+        let results = team.map_parts(parts, |(a0, c0, l, kin, balls, (load, roll), mut next)| {
             let mut moved = false;
             // Every array cut to this share's length up front, so that the loop needs no bounds
             // checks (each was a compare with a length spilled to the stack).
             let n = l.len();
             let (kin, balls) = (&mut kin[..n], &mut balls[..n]);
             let load = &mut load[..n];
+            // The rolling-vector rows, for the models that give them (else empty).
+            let roll = if rolling_vectors {
+                &mut roll[..n]
+            } else {
+                &mut []
+            };
             let shared = a0..a0 + n;
             // Read only: the pass leaves its x and v in the slot records (`sync_lone_spheres`).
             let (x, v) = (&pos[shared.clone()], &vel[shared.clone()]);
@@ -1028,7 +1068,7 @@ impl World {
                 // ω = L/I would be overwritten below unread, so it is not formed.
                 let (f, t) = if pending_kick {
                     let mut sums = LoadSums::default();
-                    sums.add_at_centre(&load[k], rolling_vectors);
+                    sums.add_at_centre(&load[k], roll.get(k));
                     // ω and ω̂ of the last step as its pass wrote them into the slot record (the
                     // body arrays' copies wait for `sync_lone_spheres`).
                     let omega = kin[k].omega_material.vector();
@@ -1062,8 +1102,12 @@ impl World {
                 write_slot(&mut kin[k], &mut balls[k], &side, m);
                 moved |= (xk - pos_at_build[k]).length_squared() > limit_sq;
                 load[k] = SphereLoad::default();
+                if let Some(r) = roll.get_mut(k) {
+                    *r = Row::default();
+                }
             }
-            let contacts = stage.share_loads(a0, kin, (&mut next, c0), load);
+            let loads = LoadRows { sums: load, roll };
+            let contacts = stage.share_loads(a0, kin, (&mut next, c0), loads);
             (contacts, moved)
         });
         // The body and sphere arrays' copies of x, v, ω and ω̂ are left to `sync_lone_spheres` (six
@@ -1129,17 +1173,20 @@ impl World {
         let blocks: Vec<PairBlock<'_>> = split_history(&mut nl.history, &phase.pairs)
             .into_iter()
             .zip(split_ranges(&mut self.load, &phase.loads))
+            .zip(split_or_empty(&mut self.roll_load, &phase.loads))
             .zip(phase.pairs.iter().zip(&phase.loads))
-            .map(|((history, load), (&(p0, p1), &(l0, _)))| PairBlock {
-                first_pair: p0,
-                pairs: &pairs[p0..p1],
-                history,
-                load_base: l0,
-                load: BlockLoads {
-                    own: load,
-                    next: &mut [],
+            .map(
+                |(((history, load), roll), (&(p0, p1), &(l0, _)))| PairBlock {
+                    first_pair: p0,
+                    pairs: &pairs[p0..p1],
+                    history,
+                    load_base: l0,
+                    load: BlockLoads {
+                        own: LoadRows { sums: load, roll },
+                        next: LoadRows::default(),
+                    },
                 },
-            })
+            )
             .collect();
         // Measured 2026-12-15 with fixed shares weighed by contacts (a throwaway build timing each
         // worker, default bench, two threads): 3.55 s against 2.43 s of work in the even phase, 3.18 s
@@ -1170,10 +1217,11 @@ impl World {
         let (kin, balls, one_kind) = (&self.kin, &self.balls, self.one_pair_kind);
         let nl = &mut self.neighbors;
         let sh = &self.shares;
-        let segments: Vec<std::sync::Mutex<&mut [SphereLoad]>> =
+        let segments: Vec<std::sync::Mutex<LoadRows<'_>>> =
             split_ranges(&mut self.load, &sh.block_slots)
                 .into_iter()
-                .map(std::sync::Mutex::new)
+                .zip(split_or_empty(&mut self.roll_load, &sh.block_slots))
+                .map(|(sums, roll)| std::sync::Mutex::new(LoadRows { sums, roll }))
                 .collect();
         let done: Vec<AtomicBool> = sh
             .block_slots
@@ -1223,8 +1271,10 @@ impl World {
                 history: task.history,
                 load_base: task.load_base,
                 load: BlockLoads {
-                    own: &mut own,
-                    next: next.as_deref_mut().map_or(&mut [], |s| &mut **s),
+                    own: own.reborrow(),
+                    next: next
+                        .as_deref_mut()
+                        .map_or_else(LoadRows::default, LoadRows::reborrow),
                 },
             };
             t.add(pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt).into());
@@ -1249,7 +1299,7 @@ impl World {
         let h = 0.5 * dt;
         let forcing = self.forcing();
         let spheres = &self.spheres;
-        let load = &self.load;
+        let load = (&self.load[..], &self.roll_load[..]);
         let slot_of_sphere = &self.neighbors.slot_of_sphere;
         let inv_inertia_world = &self.inv_inertia_world;
         let omega_unit = &self.omega_unit;
