@@ -215,7 +215,7 @@ impl Team {
     /// itself ([`Team::wait_for`]). A team of one folds the waves in order, each range in order.
     pub fn fold_in_waves<T: Send, A: Send + Default>(
         &self,
-        waves: Vec<(Vec<T>, Vec<(usize, usize)>)>,
+        waves: Vec<Wave<T>>,
         f: impl Fn(&mut A, T) + Sync,
     ) -> Vec<A> {
         if self.size == 1 {
@@ -229,7 +229,7 @@ impl Team {
             }
             return vec![acc];
         }
-        let waves: Vec<(Vec<Mutex<Option<T>>>, Vec<RangeEnds>)> = waves
+        let waves: Vec<(Vec<Claimable<T>>, Vec<RangeEnds>)> = waves
             .into_iter()
             .map(|(items, ranges)| {
                 (
@@ -296,6 +296,12 @@ impl Team {
         true
     }
 }
+
+/// One wave of [`Team::fold_in_waves`]: its items, and per pair of workers the range of them they share.
+pub type Wave<T> = (Vec<T>, Vec<(usize, usize)>);
+
+/// An item until a worker takes it.
+type Claimable<T> = Mutex<Option<T>>;
 
 /// The unclaimed part `front..back` of a range of items, both ends in one atomic word so that a claim
 /// from either end is one compare-and-swap and the two ends never cross.
