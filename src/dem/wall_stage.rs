@@ -1,5 +1,7 @@
-//! The sphere–wall contacts of one slot, which start the slot's load: shared by the gather phase and the
-//! fused phase of sphere-only worlds (`world.rs`).
+//! The sphere–wall contacts of one share of slots, which start the slots' loads: touch tests one
+//! candidate at a time, then the touching candidates four at a time in SIMD lanes through the contact
+//! stages, as the pair kernel evaluates pairs. Shared by the gather phase and the fused phase of
+//! sphere-only worlds (`world.rs`), after their slot loops.
 //!
 //! Histories are read from the last step's list and written to a second one, which the world swaps in
 //! once the step's layout is final. Until 2026-12-15 they were updated in place, so a step whose gather
