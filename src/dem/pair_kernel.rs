@@ -155,7 +155,10 @@ impl BatchCoefficients for ByMaterial<'_> {
     #[inline(always)]
     fn of(self, ends: &[[&SideRows; 2]; LANES]) -> Coefficients<Batch> {
         let kind = ends.map(|[a, b]| a.material() * self.n_mat + b.material());
-        // Usually one material pair throughout: its coefficients once, not four lanes packed.
+        // Usually one material pair throughout: its coefficients once, not four lanes packed. This is
+        // `Coefficients::of_kinds` written out: calling it here moved the default model's copy of the
+        // kernel by 1-1.5 ns per sphere-step (bench, 2026-12-15, seventh session's review), although
+        // that copy never reads materials.
         if kind.iter().all(|&q| q == kind[0]) {
             Coefficients::splat(&self.dense[kind[0]])
         } else {

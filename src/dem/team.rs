@@ -280,20 +280,8 @@ impl Team {
             // Nothing else runs: what is not ready now never will be.
             return ready();
         }
-        let start = Instant::now();
-        let mut spins = 0u32;
-        while !ready() {
-            if self.shared.panicked.load(Ordering::Acquire) {
-                return false;
-            }
-            spins = spins.wrapping_add(1);
-            if spins % 256 == 0 && start.elapsed() > YIELD_AFTER {
-                std::thread::yield_now();
-            } else {
-                std::hint::spin_loop();
-            }
-        }
-        true
+        spin_until(|| ready() || self.shared.panicked.load(Ordering::Acquire));
+        ready()
     }
 }
 
@@ -346,23 +334,28 @@ struct WaitForWorkers<'a>(&'a Shared);
 
 impl Drop for WaitForWorkers<'_> {
     fn drop(&mut self) {
-        // Pure spinning first: a yield is a system call that costs microseconds on a VM, as long as a
-        // whole short phase. Yield only when the wait gets long (an over-subscribed machine).
-        let start = Instant::now();
-        let mut spins = 0u32;
-        while self.0.pending.load(Ordering::Acquire) != 0 {
-            spins = spins.wrapping_add(1);
-            if spins % 256 == 0 && start.elapsed() > YIELD_AFTER {
-                std::thread::yield_now();
-            } else {
-                std::hint::spin_loop();
-            }
-        }
+        spin_until(|| self.0.pending.load(Ordering::Acquire) == 0);
         *self
             .0
             .job
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner) = None;
+    }
+}
+
+/// Spins until `done()`. Pure spinning first: a yield is a system call that costs microseconds on a
+/// VM, as long as a whole short phase; it yields only when the wait gets long (an over-subscribed
+/// machine).
+fn spin_until(done: impl Fn() -> bool) {
+    let start = Instant::now();
+    let mut spins = 0u32;
+    while !done() {
+        spins = spins.wrapping_add(1);
+        if spins % 256 == 0 && start.elapsed() > YIELD_AFTER {
+            std::thread::yield_now();
+        } else {
+            std::hint::spin_loop();
+        }
     }
 }
 

@@ -141,12 +141,8 @@ impl<'a> WallStage<'a> {
                 let wall_vel = Vec3::gather(walls.map(|w| w.velocity_m_s));
                 let kind =
                     |l: usize| kin[ks[l]].material() * self.n_mat + walls[l].material as usize;
-                let kinds = [kind(0), kind(1), kind(2), kind(3)];
-                let params = if kinds.iter().all(|&q| q == kinds[0]) {
-                    Coefficients::splat(&self.dense[kinds[0]])
-                } else {
-                    Coefficients::gather(kinds.map(|q| &self.dense[q]))
-                };
+                let params =
+                    Coefficients::of_kinds(self.dense, [kind(0), kind(1), kind(2), kind(3)]);
                 let history = &self.history;
                 let mut lanes = HistoryLanes {
                     shear_m: Vec3::gather(cs.map(|c| history.shear_m[c])),

@@ -600,15 +600,7 @@ impl World {
         sh.block_slots = (0..n_blocks).map(|k| (bound(k), bound(k + 1))).collect();
         for (parity, phase) in sh.phases.iter_mut().enumerate() {
             let blocks: Vec<usize> = (parity..n_blocks).step_by(2).collect();
-            phase.pairs = blocks
-                .iter()
-                .map(|&k| {
-                    (
-                        nl.row_start[bound(k)] as usize,
-                        nl.row_start[bound(k + 1)] as usize,
-                    )
-                })
-                .collect();
+            phase.pairs = blocks.iter().map(|&k| sh.block_pairs[k]).collect();
             phase.loads = blocks
                 .iter()
                 .map(|&k| (bound(k), bound(k + 2).min(m)))
@@ -984,7 +976,6 @@ impl World {
         self.refresh_shares(team.size());
         let h = 0.5 * dt;
         let forcing = self.forcing();
-        let rolling_vectors = self.config.model.rolling_vectors();
         let nl = &self.neighbors;
         let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
@@ -1036,12 +1027,6 @@ impl World {
             let n = l.len();
             let (kin, balls) = (&mut kin[..n], &mut balls[..n]);
             let load = &mut load[..n];
-            // The rolling-vector rows, for the models that give them (else empty).
-            let roll = if rolling_vectors {
-                &mut roll[..n]
-            } else {
-                &mut []
-            };
             let shared = a0..a0 + n;
             // Read only: the pass leaves its x and v in the slot records (`sync_lone_spheres`).
             let (x, v) = (&pos[shared.clone()], &vel[shared.clone()]);
@@ -1102,10 +1087,10 @@ impl World {
                 write_slot(&mut kin[k], &mut balls[k], &side, m);
                 moved |= (xk - pos_at_build[k]).length_squared() > limit_sq;
                 load[k] = SphereLoad::default();
-                if let Some(r) = roll.get_mut(k) {
-                    *r = Row::default();
-                }
             }
+            // The rolling-vector rows (empty for models without rolling vectors), cleared once the
+            // pending kick above has read them.
+            roll.fill(Row::default());
             let loads = LoadRows { sums: load, roll };
             let contacts = stage.share_loads(a0, kin, (&mut next, c0), loads);
             (contacts, moved)
@@ -1196,12 +1181,7 @@ impl World {
             team.fold_from_both_ends(blocks, &phase.workers, |t: &mut PairTally, block| {
                 t.add(pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt).into());
             });
-        tallies
-            .into_iter()
-            .fold(PairTally::default(), |mut sum, t| {
-                sum.add(t);
-                sum
-            })
+        PairTally::total(tallies)
     }
 
     /// Both pair phases in one team job: every worker takes its even blocks, then its odd ones, and an
@@ -1283,12 +1263,7 @@ impl World {
                 d.store(true, Ordering::Release);
             }
         });
-        tallies
-            .into_iter()
-            .fold(PairTally::default(), |mut sum, t| {
-                sum.add(t);
-                sum
-            })
+        PairTally::total(tallies)
     }
 
     /// Sums contact loads onto bodies in a fixed order, adds gravity and applied forces, applies the
@@ -1434,6 +1409,16 @@ impl PairTally {
     fn add(&mut self, other: PairTally) {
         self.contacts += other.contacts;
         self.worst = worse(self.worst, other.worst);
+    }
+
+    /// The workers' tallies combined (in any order: the same result).
+    fn total(tallies: Vec<PairTally>) -> PairTally {
+        tallies
+            .into_iter()
+            .fold(PairTally::default(), |mut sum, t| {
+                sum.add(t);
+                sum
+            })
     }
 }
 

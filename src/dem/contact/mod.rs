@@ -135,6 +135,17 @@ impl Coefficients<Batch> {
         Self::gather([p; LANES])
     }
 
+    /// The coefficients of material pairs `kinds` (indices in `dense`), one per lane: usually one
+    /// material pair throughout, so its coefficients once instead of four lanes packed.
+    #[inline(always)]
+    pub fn of_kinds(dense: &[Coefficients], kinds: [usize; LANES]) -> Self {
+        if kinds.iter().all(|&q| q == kinds[0]) {
+            Self::splat(&dense[kinds[0]])
+        } else {
+            Self::gather(kinds.map(|q| &dense[q]))
+        }
+    }
+
     /// The coefficients of each lane's pair, packed.
     #[inline(always)]
     pub fn gather(p: [&Coefficients; LANES]) -> Self {
