@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use glam::{DQuat, DVec3};
-use repose::dem::contact::{ContactModel, EpsdOptions, RollingModel};
+use repose::dem::contact::{CdtOptions, ContactModel, EpsdOptions, LeverArm, RollingModel};
 use repose::dem::walls::{Wall, WallShape};
 use repose::dem::world::StopWhen;
 use repose::dem::{
@@ -460,6 +460,60 @@ fn rolling_vector_models_give_the_same_bits() {
                     "{model:?}, clumps {clumps}, {threads} threads, fused {fused}"
                 );
             }
+        }
+    }
+}
+
+/// The gather stores only the slot-record rows that are read before its next store (`SideRows::write`):
+/// ω̂ and the body centre only for a model whose contacts read them, ω̂ always in a world with the fused
+/// pass, which takes the last step's ω̂ from the records. Rows left unwritten are poisoned with NaN here:
+/// the default model must step to the same bits, and a model switched to mid-run that reads both must
+/// find them fresh, for lone spheres and clumps, fused or separate.
+#[test]
+fn slot_rows_left_unwritten_are_never_read() {
+    let reads_both = ContactModel {
+        rolling: RollingModel::Cdt(CdtOptions {
+            lever_arm: LeverArm::ContactToCom,
+            remove_torsion: true,
+            ..CdtOptions::default()
+        }),
+        ..ContactModel::default()
+    };
+    let fields = reads_both.side_fields();
+    assert!(fields.body_centre && fields.omega_unit, "{fields:?}");
+    for clumps in [false, true] {
+        for fused in [false, true] {
+            let mut clean = scene(true, clumps, fused);
+            clean.run_steps(150);
+            let mut poisoned = clean.clone();
+            poisoned.poison_unwritten_slot_rows();
+            clean.run_steps(150);
+            poisoned.run_steps(150);
+            let case = format!("clumps {clumps}, fused {fused}");
+            assert_eq!(
+                state_hash(&poisoned),
+                state_hash(&clean),
+                "default model, {case}"
+            );
+            poisoned.poison_unwritten_slot_rows();
+            clean.config.model = reads_both;
+            poisoned.config.model = reads_both;
+            let mut contacts = 0;
+            for _ in 0..150 {
+                clean.run_steps(7);
+                poisoned.run_steps(7);
+                contacts += clean.last_pair_contacts + clean.last_wall_contacts;
+            }
+            // Lone spheres touch rarely in this scene (10-20 contacts at a time).
+            assert!(
+                contacts > 500,
+                "{contacts} sampled contacts: nothing tested, {case}"
+            );
+            assert_eq!(
+                state_hash(&poisoned),
+                state_hash(&clean),
+                "switched model, {case}"
+            );
         }
     }
 }

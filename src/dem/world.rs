@@ -34,8 +34,8 @@ use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
 use crate::dem::body_load::{BodyForcing, BodyState, LoadSums, half_kick};
 use crate::dem::contact::lanes::Row;
 use crate::dem::contact::{
-    Coefficients, ContactModel, ContactSide, HistoryColumns, HistoryRows, SideRows, spheres_touch,
-    unit_or_zero,
+    Coefficients, ContactModel, ContactSide, HistoryColumns, HistoryRows, SideFields, SideRows,
+    spheres_touch, unit_or_zero,
 };
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::PairTable;
@@ -716,6 +716,25 @@ impl World {
         (deferred, stopped)
     }
 
+    /// Overwrites the slot-record rows that no contact of the current model reads (ω̂ and the body
+    /// centre, see [`SideRows::write`]) with NaN. For tests: between two calls of the stepping methods
+    /// nothing reads them before the next gather stores what is needed (the fused pass reads ω̂ only
+    /// within a call, after storing it), so a world must step to the same bits after this, whatever
+    /// model it switches to next.
+    #[doc(hidden)]
+    pub fn poison_unwritten_slot_rows(&mut self) {
+        let fields = self.config.model.side_fields();
+        let nan = Row([f64::NAN; 4]);
+        for rows in &mut self.kin {
+            if !fields.omega_unit {
+                rows.omega_unit = nan;
+            }
+            if !fields.body_centre {
+                rows.body_com = nan;
+            }
+        }
+    }
+
     /// Brings the arrays the fused pass leaves behind up to date ([`World::lone_behind`]) from the slot
     /// records: body k, lone sphere k and slot k are one sphere. Every reader of those arrays calls
     /// this first, and a step that returns calls it last, so no one sees them behind.
@@ -920,6 +939,10 @@ impl World {
         let nl = &self.neighbors;
         let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
+        // The fused pass of lone spheres takes the last step's ω̂ from the slot records, so a world
+        // that has that pass keeps them there.
+        let mut fields = self.config.model.side_fields();
+        fields.omega_unit |= self.lone_spheres_in_slot_order;
         let (sphere_of_slot, pos_at_build) = (&nl.sphere_of_slot, &nl.pos_at_build);
         let (ranges, wall_ranges) = (&self.shares.slots, &self.shares.wall_candidates);
         let parts: Vec<_> = split_ranges(&mut self.kin, ranges)
@@ -954,7 +977,7 @@ impl World {
                     body_com: bodies.pos[b],
                 };
                 let material = spheres.material[s] as usize;
-                write_slot(&mut kin[k], &mut balls[k], &side, material);
+                write_slot(&mut kin[k], &mut balls[k], &side, material, fields);
                 moved |= (x - pos_at_build[k]).length_squared() > limit_sq;
                 load[k] = SphereLoad::default();
             }
@@ -979,6 +1002,9 @@ impl World {
         let nl = &self.neighbors;
         let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
+        // ω̂ always: the next step's pass takes it from the slot records.
+        let mut fields = self.config.model.side_fields();
+        fields.omega_unit = true;
         let pos_at_build = &nl.pos_at_build;
         let Bodies {
             pos,
@@ -1084,7 +1110,7 @@ impl World {
                     body_com: xk,
                 };
                 let m = material[k] as usize;
-                write_slot(&mut kin[k], &mut balls[k], &side, m);
+                write_slot(&mut kin[k], &mut balls[k], &side, m, fields);
                 moved |= (xk - pos_at_build[k]).length_squared() > limit_sq;
                 load[k] = SphereLoad::default();
             }
@@ -1364,13 +1390,19 @@ fn kick_drift(
     *x += *v * dt;
 }
 
-/// Writes a slot's record and its compact (centre, radius) copy for the touch test, each built in place
-/// from `side`. Reading the copy back from the record's first row right after storing it (a 32-byte
+/// Writes a slot's record (the rows `fields` asks for, [`SideRows::write`]) and its compact (centre,
+/// radius) copy for the touch test, each built in place from `side`. Reading the copy back from the record's first row right after storing it (a 32-byte
 /// load of a row stored 16 bytes at a time) stalls on store forwarding: half the gather's cpu-clock
 /// samples in the lift sat on that load (the bench's gather time did not measurably change).
 #[inline(always)]
-fn write_slot(kin: &mut SideRows, ball: &mut [f64; 4], side: &ContactSide, material: usize) {
-    *kin = SideRows::new(side, material);
+fn write_slot(
+    kin: &mut SideRows,
+    ball: &mut [f64; 4],
+    side: &ContactSide,
+    material: usize,
+    fields: SideFields,
+) {
+    kin.write(side, material, fields);
     *ball = [side.pos.x, side.pos.y, side.pos.z, side.radius_m];
 }
 

@@ -514,6 +514,24 @@ impl SideRows {
         }
     }
 
+    /// Stores the rows of `side` that are read before the next store: always the ball, velocity and ω
+    /// rows, ω̂ and the body centre only when `fields` asks for them (the others keep stale values, which
+    /// nothing reads: [`Side::from_rows`] takes the same `fields`). For the default model that is 96 of
+    /// the record's 160 bytes.
+    #[inline(always)]
+    pub fn write(&mut self, side: &ContactSide, material: usize, fields: SideFields) {
+        self.ball = Row::new(side.pos, side.radius_m);
+        self.vel_mass = Row::new(side.vel, side.body_mass_kg);
+        // A material index is a small integer, exact as an f64.
+        self.omega_material = Row::new(side.omega, material as f64);
+        if fields.omega_unit {
+            self.omega_unit = Row::new(side.omega_unit, 0.0);
+        }
+        if fields.body_centre {
+            self.body_com = Row::new(side.body_com, 0.0);
+        }
+    }
+
     /// The element's material index.
     #[inline(always)]
     pub fn material(&self) -> usize {
