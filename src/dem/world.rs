@@ -716,6 +716,15 @@ impl World {
         (deferred, stopped)
     }
 
+    /// The slot-record rows the gathers store ([`SideRows::write`]): those the model's contacts read,
+    /// and ω̂ too in a world with the fused pass of lone spheres, whose pending kick takes the last
+    /// step's ω̂ from the records.
+    fn slot_fields(&self) -> SideFields {
+        let mut fields = self.config.model.side_fields();
+        fields.omega_unit |= self.lone_spheres_in_slot_order;
+        fields
+    }
+
     /// Overwrites the slot-record rows that no contact of the current model reads (ω̂ and the body
     /// centre, see [`SideRows::write`]) with NaN. For tests: between two calls of the stepping methods
     /// nothing reads them before the next gather stores what is needed (the fused pass reads ω̂ only
@@ -939,10 +948,7 @@ impl World {
         let nl = &self.neighbors;
         let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
-        // The fused pass of lone spheres takes the last step's ω̂ from the slot records, so a world
-        // that has that pass keeps them there.
-        let mut fields = self.config.model.side_fields();
-        fields.omega_unit |= self.lone_spheres_in_slot_order;
+        let fields = self.slot_fields();
         let (sphere_of_slot, pos_at_build) = (&nl.sphere_of_slot, &nl.pos_at_build);
         let (ranges, wall_ranges) = (&self.shares.slots, &self.shares.wall_candidates);
         let parts: Vec<_> = split_ranges(&mut self.kin, ranges)
@@ -1002,9 +1008,7 @@ impl World {
         let nl = &self.neighbors;
         let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
-        // ω̂ always: the next step's pass takes it from the slot records.
-        let mut fields = self.config.model.side_fields();
-        fields.omega_unit = true;
+        let fields = self.slot_fields();
         let pos_at_build = &nl.pos_at_build;
         let Bodies {
             pos,
@@ -1391,9 +1395,10 @@ fn kick_drift(
 }
 
 /// Writes a slot's record (the rows `fields` asks for, [`SideRows::write`]) and its compact (centre,
-/// radius) copy for the touch test, each built in place from `side`. Reading the copy back from the record's first row right after storing it (a 32-byte
-/// load of a row stored 16 bytes at a time) stalls on store forwarding: half the gather's cpu-clock
-/// samples in the lift sat on that load (the bench's gather time did not measurably change).
+/// radius) copy for the touch test, each built in place from `side`. Reading the copy back from the
+/// record's first row right after storing it (a 32-byte load of a row stored 16 bytes at a time) stalls
+/// on store forwarding: half the gather's cpu-clock samples in the lift sat on that load (the bench's
+/// gather time did not measurably change).
 #[inline(always)]
 fn write_slot(
     kin: &mut SideRows,

@@ -501,17 +501,16 @@ pub struct SideRows {
 }
 
 impl SideRows {
-    /// The rows of `side`, made of material `material`.
+    /// The rows of `side`, made of material `material`: all five ([`SideRows::write`] with every field).
     #[inline(always)]
     pub fn new(side: &ContactSide, material: usize) -> Self {
-        Self {
-            ball: Row::new(side.pos, side.radius_m),
-            vel_mass: Row::new(side.vel, side.body_mass_kg),
-            // A material index is a small integer, exact as an f64.
-            omega_material: Row::new(side.omega, material as f64),
-            omega_unit: Row::new(side.omega_unit, 0.0),
-            body_com: Row::new(side.body_com, 0.0),
-        }
+        let mut rows = Self::default();
+        let all = SideFields {
+            body_centre: true,
+            omega_unit: true,
+        };
+        rows.write(side, material, all);
+        rows
     }
 
     /// Stores the rows of `side` that are read before the next store: always the ball, velocity and ω
