@@ -297,54 +297,62 @@ impl App {
         self.friction.poll();
         self.validate.poll();
 
-        egui::Panel::top("tabs").show(ui, |ui| {
-            ui.horizontal(|ui| {
-                ui.heading("Repose");
-                ui.separator();
-                for v in View::ALL {
-                    ui.selectable_value(&mut self.state.view, v, v.label());
+        let style = ui.style().clone();
+        egui::Panel::top("tabs")
+            .frame(unfilled(egui::Frame::side_top_panel(&style)))
+            .show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.heading("Repose");
+                    ui.separator();
+                    for v in View::ALL {
+                        ui.selectable_value(&mut self.state.view, v, v.label());
+                    }
+                    ui.separator();
+                    let name = self
+                        .state
+                        .preset_path
+                        .as_ref()
+                        .map_or("built-in paper preset".to_string(), |p| {
+                            p.display().to_string()
+                        });
+                    ui.label(format!(
+                        "{}{}",
+                        name,
+                        if self.state.dirty { " (edited)" } else { "" }
+                    ));
+                });
+            });
+        egui::Panel::bottom("status")
+            .frame(unfilled(egui::Frame::side_top_panel(&style)))
+            .show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.label(self.run.status_line());
+                    ui.separator();
+                    ui.label(format!("{:.0} fps", self.frame_rate()));
+                });
+            });
+        egui::CentralPanel::default()
+            .frame(unfilled(egui::Frame::central_panel(&style)))
+            .show(ui, |ui| match self.state.view {
+                View::Parameters => super::params::ui(self, ui),
+                View::Run => self.run.ui(ui, &self.preset.clone(), self.ctx.clone()),
+                View::Silhouettes => self.silhouettes.ui(ui, &self.run, &self.preset),
+                View::Design => self
+                    .design
+                    .ui(ui, &mut self.state.design_text, self.ctx.clone()),
+                View::Friction => self.friction.ui(
+                    ui,
+                    &mut self.state.friction_angles,
+                    &self.preset,
+                    self.ctx.clone(),
+                ),
+                View::Photo => self.photo.ui(ui),
+                View::Validate => {
+                    self.validate
+                        .ui(ui, &mut self.state, &self.preset, self.ctx.clone())
                 }
-                ui.separator();
-                let name = self
-                    .state
-                    .preset_path
-                    .as_ref()
-                    .map_or("built-in paper preset".to_string(), |p| {
-                        p.display().to_string()
-                    });
-                ui.label(format!(
-                    "{}{}",
-                    name,
-                    if self.state.dirty { " (edited)" } else { "" }
-                ));
+                View::Presets => super::presets::ui(self, ui),
             });
-        });
-        egui::Panel::bottom("status").show(ui, |ui| {
-            ui.horizontal(|ui| {
-                ui.label(self.run.status_line());
-                ui.separator();
-                ui.label(format!("{:.0} fps", self.frame_rate()));
-            });
-        });
-        egui::CentralPanel::default().show(ui, |ui| match self.state.view {
-            View::Parameters => super::params::ui(self, ui),
-            View::Run => self.run.ui(ui, &self.preset.clone(), self.ctx.clone()),
-            View::Silhouettes => self.silhouettes.ui(ui, &self.run, &self.preset),
-            View::Design => self
-                .design
-                .ui(ui, &mut self.state.design_text, self.ctx.clone()),
-            View::Friction => self.friction.ui(
-                ui,
-                &mut self.state.friction_angles,
-                &self.preset,
-                self.ctx.clone(),
-            ),
-            View::Photo => self.photo.ui(ui),
-            View::Validate => self
-                .validate
-                .ui(ui, &mut self.state, &self.preset, self.ctx.clone()),
-            View::Presets => super::presets::ui(self, ui),
-        });
         self.confirm_ui(ui);
         self.script_step(ui);
         if self.run.running() || self.launch.fps_seconds.is_some() {
@@ -471,6 +479,13 @@ impl App {
     }
 }
 
+/// A panel's frame without its fill: the window is cleared to the panel colour ([`App::clear_color`]),
+/// so a filled panel only shades every pixel under it a second time. On a software GL (llvmpipe under
+/// Xvfb, as in CI and on lecture-room machines) a full-window layer costs milliseconds of CPU a frame.
+fn unfilled(frame: egui::Frame) -> egui::Frame {
+    frame.fill(egui::Color32::TRANSPARENT)
+}
+
 /// The built-in paper preset always parses (a test checks it); this is only the type-level fallback.
 fn unreachable_preset() -> Preset {
     toml::from_str(PAPER_PRESET).unwrap_or_else(|_| panic!("the built-in paper preset must parse"))
@@ -479,6 +494,11 @@ fn unreachable_preset() -> Preset {
 impl eframe::App for App {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         App::ui(self, ui);
+    }
+
+    /// The panels' colour: the panels themselves are not filled (see [`unfilled`]).
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {

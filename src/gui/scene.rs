@@ -5,6 +5,12 @@
 //! changes: thousands of anti-aliased circles are too slow to tessellate every frame on a software GL.
 //! While the camera moves the texture is drawn at half resolution (a quarter of the pixels to shade and
 //! upload), and at full resolution again as soon as the camera rests.
+//!
+//! The texture is opaque, with the view's background painted into it, and at full resolution it is
+//! sampled without filtering (one texel per pixel): the view is then one layer of the cheapest shading a
+//! software GL has. Measured under Xvfb on the 2-core machine while the paper lift simulates, a
+//! transparent texture over a separately filled background held the app at 14-15 fps, the opaque one
+//! at 22.
 
 use eframe::egui::{self, Color32, Pos2, Stroke, Vec2};
 use glam::Vec3;
@@ -63,6 +69,57 @@ pub struct SceneCache {
     texture: Option<egui::TextureHandle>,
 }
 
+/// The view's background.
+const BACKGROUND: Color32 = Color32::from_gray(22);
+/// The plate's outline.
+const PLATE: Color32 = Color32::from_gray(110);
+
+/// Draws a one-pixel anti-aliased line from `a` to `b` (image pixels) into `pixels` of `size` = [w, h]:
+/// at each step along the longer axis the two pixels straddling the line share the colour by distance
+/// (Wu's method, without its end-point refinements).
+fn draw_line(
+    pixels: &mut [Color32],
+    size: [usize; 2],
+    a: (f32, f32),
+    b: (f32, f32),
+    colour: Color32,
+) {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let steep = dy.abs() > dx.abs();
+    // Along the major axis u, across it v.
+    let (u0, v0, du, dv) = if steep {
+        (a.1, a.0, dy, dx)
+    } else {
+        (a.0, a.1, dx, dy)
+    };
+    let steps = du.abs().ceil() as usize;
+    if steps == 0 {
+        return;
+    }
+    let (su, sv) = (du / steps as f32, dv / steps as f32);
+    let mut blend = |u: f32, v: f32, weight: f32| {
+        let (x, y) = if steep { (v, u) } else { (u, v) };
+        if x < 0.0 || y < 0.0 || x >= size[0] as f32 || y >= size[1] as f32 {
+            return;
+        }
+        let p = &mut pixels[y as usize * size[0] + x as usize];
+        let mix =
+            |old: u8, new: u8| (f32::from(old) + (f32::from(new) - f32::from(old)) * weight) as u8;
+        *p = Color32::from_rgb(
+            mix(p.r(), colour.r()),
+            mix(p.g(), colour.g()),
+            mix(p.b(), colour.b()),
+        );
+    };
+    for k in 0..=steps {
+        let (u, v) = (u0 + su * k as f32, v0 + sv * k as f32 - 0.5);
+        let below = v.floor();
+        let frac = v - below;
+        blend(u, below, 1.0 - frac);
+        blend(u, below + 1.0, frac);
+    }
+}
+
 fn clump_colour(k: usize) -> Color32 {
     let h = (k as u32).wrapping_mul(2_654_435_761);
     Color32::from_rgb(
@@ -118,7 +175,6 @@ pub fn show(
         camera.zoom = (camera.zoom * (1.0 + scroll * 0.002)).clamp(0.3, 20.0);
     }
     let rect = resp.rect;
-    painter.rect_filled(rect, 0.0, Color32::from_gray(22));
     let (right, up, forward) = camera.basis();
     let proj = Projection {
         right,
@@ -130,16 +186,6 @@ pub fn show(
     let line = |a: Vec3, b: Vec3, c: Color32| {
         painter.line_segment([proj.at(a), proj.at(b)], Stroke::new(1.0, c))
     };
-    let h = 0.5 * header.plate_size_m as f32;
-    let corners = [
-        Vec3::new(-h, -h, 0.0),
-        Vec3::new(h, -h, 0.0),
-        Vec3::new(h, h, 0.0),
-        Vec3::new(-h, h, 0.0),
-    ];
-    for k in 0..4 {
-        line(corners[k], corners[(k + 1) % 4], Color32::from_gray(110));
-    }
     let view = [
         camera.yaw.to_bits(),
         camera.pitch.to_bits(),
@@ -156,10 +202,12 @@ pub fn show(
     if cache.key != Some(key) {
         let resolution = if moving { 0.5 } else { 1.0 };
         let image = rasterise(header, frame, previous, colour, rect, &proj, resolution);
-        cache.texture = Some(
-            ui.ctx()
-                .load_texture("scene", image, egui::TextureOptions::LINEAR),
-        );
+        let filter = if moving {
+            egui::TextureOptions::LINEAR
+        } else {
+            egui::TextureOptions::NEAREST
+        };
+        cache.texture = Some(ui.ctx().load_texture("scene", image, filter));
         cache.key = Some(key);
     }
     if let Some(t) = &cache.texture {
@@ -197,8 +245,8 @@ pub fn show(
     );
 }
 
-/// Paints shaded discs back to front into an image covering `rect` at `resolution` pixels per point
-/// (transparent elsewhere).
+/// Paints shaded discs back to front into an image covering `rect` at `resolution` pixels per point, on
+/// the view's background colour.
 fn rasterise(
     header: &Header,
     frame: &Frame,
@@ -212,7 +260,20 @@ fn rasterise(
         (rect.width() * resolution).max(1.0) as usize,
         (rect.height() * resolution).max(1.0) as usize,
     );
-    let mut pixels = vec![Color32::TRANSPARENT; w * h];
+    let mut pixels = vec![BACKGROUND; w * h];
+    // The plate's outline first, so the spheres on it hide it.
+    let to_image = |p: Pos2| {
+        (
+            (p.x - rect.left()) * resolution,
+            (p.y - rect.top()) * resolution,
+        )
+    };
+    let half = 0.5 * header.plate_size_m as f32;
+    let corners = [(-half, -half), (half, -half), (half, half), (-half, half)]
+        .map(|(x, y)| to_image(proj.at(Vec3::new(x, y, 0.0))));
+    for k in 0..4 {
+        draw_line(&mut pixels, [w, h], corners[k], corners[(k + 1) % 4], PLATE);
+    }
     let mut v_max = 0.05f32;
     let speeds: Vec<f32> = frame
         .bodies
@@ -250,10 +311,7 @@ fn rasterise(
     }
     discs.sort_by(|a, b| b.0.total_cmp(&a.0));
     for (_, c, r, base) in discs {
-        let (cx, cy) = (
-            (c.x - rect.left()) * resolution,
-            (c.y - rect.top()) * resolution,
-        );
+        let (cx, cy) = to_image(c);
         let r = r * resolution;
         let (x0, x1) = (
             (cx - r).floor().max(0.0) as usize,
@@ -284,5 +342,76 @@ fn rasterise(
         size: [w, h],
         pixels,
         source_size: egui::vec2(w as f32, h as f32),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rasterised(plate_size_m: f64) -> egui::ColorImage {
+        let header = Header {
+            templates: Vec::new(),
+            dt_s: 1e-5,
+            cylinder_radius_m: 0.065,
+            cylinder_height_m: 0.39,
+            plate_size_m,
+        };
+        let frame = Frame {
+            time_s: 0.0,
+            phase: 0,
+            cylinder_base_z_m: 0.0,
+            cylinder_present: true,
+            bodies: Vec::new(),
+        };
+        let rect = egui::Rect::from_min_size(Pos2::ZERO, Vec2::new(64.0, 48.0));
+        let (right, up, forward) = Camera::default().basis();
+        let proj = Projection {
+            right,
+            up,
+            forward,
+            centre: rect.center(),
+            scale: 40.0,
+        };
+        rasterise(&header, &frame, None, ColourBy::Speed, rect, &proj, 1.0)
+    }
+
+    #[test]
+    fn the_scene_texture_is_opaque_and_shows_the_plate() {
+        // Opaque: the view draws nothing under it (one layer to shade on a software GL).
+        let image = rasterised(1.0);
+        assert_eq!(image.size, [64, 48]);
+        assert!(image.pixels.iter().all(|p| p.a() == 255));
+        let lit = image.pixels.iter().filter(|p| **p != BACKGROUND).count();
+        assert!(lit > 64, "the plate outline covers {lit} pixels");
+        // A plate far larger than the view leaves its outline off the image.
+        let off = rasterised(100.0);
+        assert!(off.pixels.iter().all(|p| *p == BACKGROUND));
+    }
+
+    #[test]
+    fn a_line_shares_its_colour_between_the_two_pixels_it_straddles() {
+        let (w, h) = (10, 6);
+        let mut pixels = vec![Color32::BLACK; w * h];
+        // Through the centres of row 2: all of each step's colour goes to that row.
+        draw_line(&mut pixels, [w, h], (0.5, 2.5), (8.5, 2.5), Color32::WHITE);
+        for x in 0..w {
+            let expected = if (0..=8).contains(&x) {
+                Color32::WHITE
+            } else {
+                Color32::BLACK
+            };
+            assert_eq!(pixels[2 * w + x], expected, "x = {x}");
+            assert_eq!(pixels[w + x], Color32::BLACK);
+            assert_eq!(pixels[3 * w + x], Color32::BLACK);
+        }
+        // A steep line (drawn along y) on the border of columns 3 and 4: half to each.
+        let mut pixels = vec![Color32::BLACK; w * h];
+        draw_line(&mut pixels, [w, h], (4.0, 0.5), (4.0, 5.5), Color32::WHITE);
+        for y in 0..h {
+            assert_eq!(pixels[y * w + 3].r(), 127, "y = {y}");
+            assert_eq!(pixels[y * w + 4].r(), 127, "y = {y}");
+            assert_eq!(pixels[y * w + 5], Color32::BLACK);
+        }
     }
 }
