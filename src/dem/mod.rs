@@ -13,6 +13,7 @@ pub mod mixing;
 pub mod neighbor;
 mod pair_kernel;
 pub mod renumber;
+mod richardson_lanes;
 pub mod team;
 pub mod timestep;
 mod wall_stage;

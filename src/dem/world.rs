@@ -27,7 +27,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
@@ -42,6 +42,7 @@ use crate::dem::mixing::PairTable;
 use crate::dem::neighbor::NeighborList;
 use crate::dem::pair_kernel::{BlockLoads, LoadRows, PairBlock, pair_block};
 use crate::dem::renumber;
+use crate::dem::richardson_lanes::RichardsonBatch;
 use crate::dem::team::{Team, balanced_ranges};
 use crate::dem::wall_stage::WallStage;
 use crate::dem::walls::Wall;
@@ -838,6 +839,17 @@ impl World {
         }
         let (first_sphere, sphere_count) = (&*first_sphere, &*sphere_count);
         team.map_parts(parts, |(b0, s0, x, q, v, l, w, wu, iw, sx, sv)| {
+            // Anisotropic bodies' Richardson rotations, four at a time (`RichardsonBatch`); the
+            // orientation, ω and I⁻¹ in the world of each are finished when its batch is rotated.
+            let mut batch = RichardsonBatch::default();
+            let finish = |k: usize,
+                          q_new: DQuat,
+                          (q, iw, w): (&mut [DQuat], &mut [DMat3], &mut [DVec3]),
+                          l: &[DVec3]| {
+                q[k] = q_new;
+                iw[k] = inverse_inertia_in_world(DMat3::from_quat(q_new), inv_inertia[b0 + k]);
+                w[k] = iw[k] * l[k];
+            };
             for k in 0..x.len() {
                 let b = b0 + k;
                 if !active[b] {
@@ -882,11 +894,23 @@ impl World {
                     // ω = I_world⁻¹ L with I_world⁻¹ = A diag(1/I) Aᵀ built once per orientation: one
                     // matrix serves the start of this rotation, its end and the second kick.
                     let w_start = iw[k] * l[k];
-                    q[k] = rotate_body(scheme, q[k], l[k], w_start, inertia, dt);
-                    iw[k] = inverse_inertia_in_world(DMat3::from_quat(q[k]), inv);
-                    w[k] = iw[k] * l[k];
+                    // `rotate_body`'s choice: Richardson for a body anisotropic in I (and, for the
+                    // batch's ω at the half step, in 1/I).
+                    let batched = scheme == RotationScheme::Richardson
+                        && !Bodies::is_isotropic(inertia_kg_m2[b]);
+                    if batched && batch.push(k, q[k], l[k], w_start, inv) {
+                        batch.rotate(dt, |j, q_new| {
+                            finish(j, q_new, (&mut *q, &mut *iw, &mut *w), l)
+                        });
+                    } else if !batched {
+                        let q_new = rotate_body(scheme, q[k], l[k], w_start, inertia, dt);
+                        finish(k, q_new, (&mut *q, &mut *iw, &mut *w), l);
+                    }
                 }
             }
+            batch.rotate(dt, |j, q_new| {
+                finish(j, q_new, (&mut *q, &mut *iw, &mut *w), l)
+            });
             // Placing the spheres in a second pass lets the rotations of neighbouring bodies, each a
             // chain of dependent square roots and divisions, overlap in the first.
             for k in 0..x.len() {
