@@ -911,8 +911,9 @@ impl World {
             batch.rotate(dt, |j, q_new| {
                 finish(j, q_new, (&mut *q, &mut *iw, &mut *w), l)
             });
-            // Placing the spheres in a second pass lets the rotations of neighbouring bodies, each a
-            // chain of dependent square roots and divisions, overlap in the first.
+            // Placing the spheres in a second pass keeps the first a tight loop of kicks and rotations
+            // (each a chain of dependent square roots and divisions, batched above), so that those of
+            // neighbouring bodies overlap.
             for k in 0..x.len() {
                 let b = b0 + k;
                 if !active[b] {
