@@ -998,14 +998,23 @@ impl World {
                 let s = sphere_of_slot[k] as usize;
                 let b = spheres.body[s] as usize;
                 let x = spheres.pos[s];
+                // ω̂ and the body centre loaded only when their rows are stored (`SideRows::write`).
                 let side = ContactSide {
                     pos: x,
                     vel: spheres.vel[s],
                     omega: bodies.omega[b],
-                    omega_unit: omega_unit[b],
+                    omega_unit: if fields.omega_unit {
+                        omega_unit[b]
+                    } else {
+                        DVec3::ZERO
+                    },
                     radius_m: spheres.radius_m[s],
                     body_mass_kg: bodies.mass_kg[b],
-                    body_com: bodies.pos[b],
+                    body_com: if fields.body_centre {
+                        bodies.pos[b]
+                    } else {
+                        DVec3::ZERO
+                    },
                 };
                 let material = spheres.material[s] as usize;
                 write_slot(&mut kin[k], &mut balls[k], &side, material, fields);
