@@ -74,52 +74,6 @@ const BACKGROUND: Color32 = Color32::from_gray(22);
 /// The plate's outline.
 const PLATE: Color32 = Color32::from_gray(110);
 
-/// Draws a one-pixel anti-aliased line from `a` to `b` (image pixels) into `pixels` of `size` = [w, h]:
-/// at each step along the longer axis the two pixels straddling the line share the colour by distance
-/// (Wu's method, without its end-point refinements).
-fn draw_line(
-    pixels: &mut [Color32],
-    size: [usize; 2],
-    a: (f32, f32),
-    b: (f32, f32),
-    colour: Color32,
-) {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let steep = dy.abs() > dx.abs();
-    // Along the major axis u, across it v.
-    let (u0, v0, du, dv) = if steep {
-        (a.1, a.0, dy, dx)
-    } else {
-        (a.0, a.1, dx, dy)
-    };
-    let steps = du.abs().ceil() as usize;
-    if steps == 0 {
-        return;
-    }
-    let (su, sv) = (du / steps as f32, dv / steps as f32);
-    let mut blend = |u: f32, v: f32, weight: f32| {
-        let (x, y) = if steep { (v, u) } else { (u, v) };
-        if x < 0.0 || y < 0.0 || x >= size[0] as f32 || y >= size[1] as f32 {
-            return;
-        }
-        let p = &mut pixels[y as usize * size[0] + x as usize];
-        let mix =
-            |old: u8, new: u8| (f32::from(old) + (f32::from(new) - f32::from(old)) * weight) as u8;
-        *p = Color32::from_rgb(
-            mix(p.r(), colour.r()),
-            mix(p.g(), colour.g()),
-            mix(p.b(), colour.b()),
-        );
-    };
-    for k in 0..=steps {
-        let (u, v) = (u0 + su * k as f32, v0 + sv * k as f32 - 0.5);
-        let below = v.floor();
-        let frac = v - below;
-        blend(u, below, 1.0 - frac);
-        blend(u, below + 1.0, frac);
-    }
-}
-
 fn clump_colour(k: usize) -> Color32 {
     let h = (k as u32).wrapping_mul(2_654_435_761);
     Color32::from_rgb(
@@ -260,7 +214,8 @@ fn rasterise(
         (rect.width() * resolution).max(1.0) as usize,
         (rect.height() * resolution).max(1.0) as usize,
     );
-    let mut pixels = vec![BACKGROUND; w * h];
+    let [r, g, b, _] = BACKGROUND.to_array();
+    let mut canvas = image::RgbaImage::from_pixel(w as u32, h as u32, image::Rgba([r, g, b, 255]));
     // The plate's outline first, so the spheres on it hide it.
     let to_image = |p: Pos2| {
         (
@@ -269,10 +224,19 @@ fn rasterise(
         )
     };
     let half = 0.5 * header.plate_size_m as f32;
-    let corners = [(-half, -half), (half, -half), (half, half), (-half, half)]
-        .map(|(x, y)| to_image(proj.at(Vec3::new(x, y, 0.0))));
+    let corners = [(-half, -half), (half, -half), (half, half), (-half, half)].map(|(x, y)| {
+        let (x, y) = to_image(proj.at(Vec3::new(x, y, 0.0)));
+        (x.round() as i32, y.round() as i32)
+    });
+    let [r, g, b, _] = PLATE.to_array();
     for k in 0..4 {
-        draw_line(&mut pixels, [w, h], corners[k], corners[(k + 1) % 4], PLATE);
+        imageproc::drawing::draw_antialiased_line_segment_mut(
+            &mut canvas,
+            corners[k],
+            corners[(k + 1) % 4],
+            image::Rgba([r, g, b, 255]),
+            imageproc::pixelops::interpolate,
+        );
     }
     let mut v_max = 0.05f32;
     let speeds: Vec<f32> = frame
@@ -332,17 +296,14 @@ fn rasterise(
                     let light =
                         (0.35 + 0.65 * (0.55 * nz - 0.45 * dx - 0.5 * dy).max(0.0)).min(1.0);
                     let shade = |c: u8| (f32::from(c) * light) as u8;
-                    pixels[y * w + x] =
-                        Color32::from_rgb(shade(base.r()), shade(base.g()), shade(base.b()));
+                    let [r, g, b] = [base.r(), base.g(), base.b()].map(shade);
+                    canvas.put_pixel(x as u32, y as u32, image::Rgba([r, g, b, 255]));
                 }
             }
         }
     }
-    egui::ColorImage {
-        size: [w, h],
-        pixels,
-        source_size: egui::vec2(w as f32, h as f32),
-    }
+    // Opaque pixels: unmultiplied and premultiplied alpha are the same bytes.
+    egui::ColorImage::from_rgba_premultiplied([w, h], canvas.as_raw())
 }
 
 #[cfg(test)]
@@ -387,31 +348,5 @@ mod tests {
         // A plate far larger than the view leaves its outline off the image.
         let off = rasterised(100.0);
         assert!(off.pixels.iter().all(|p| *p == BACKGROUND));
-    }
-
-    #[test]
-    fn a_line_shares_its_colour_between_the_two_pixels_it_straddles() {
-        let (w, h) = (10, 6);
-        let mut pixels = vec![Color32::BLACK; w * h];
-        // Through the centres of row 2: all of each step's colour goes to that row.
-        draw_line(&mut pixels, [w, h], (0.5, 2.5), (8.5, 2.5), Color32::WHITE);
-        for x in 0..w {
-            let expected = if (0..=8).contains(&x) {
-                Color32::WHITE
-            } else {
-                Color32::BLACK
-            };
-            assert_eq!(pixels[2 * w + x], expected, "x = {x}");
-            assert_eq!(pixels[w + x], Color32::BLACK);
-            assert_eq!(pixels[3 * w + x], Color32::BLACK);
-        }
-        // A steep line (drawn along y) on the border of columns 3 and 4: half to each.
-        let mut pixels = vec![Color32::BLACK; w * h];
-        draw_line(&mut pixels, [w, h], (4.0, 0.5), (4.0, 5.5), Color32::WHITE);
-        for y in 0..h {
-            assert_eq!(pixels[y * w + 3].r(), 127, "y = {y}");
-            assert_eq!(pixels[y * w + 4].r(), 127, "y = {y}");
-            assert_eq!(pixels[y * w + 5], Color32::BLACK);
-        }
     }
 }
