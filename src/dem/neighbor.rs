@@ -55,10 +55,6 @@ pub struct NeighborList {
     pub skin_m: f64,
     /// Number of builds so far.
     pub builds: u64,
-    pair_keys: Vec<Key>,
-    /// Per pair: its lower slot holds the sphere with the larger id.
-    pair_flipped: Vec<bool>,
-    wall_keys: Vec<Key>,
 }
 
 /// A dense grid over the bounding box of the included spheres, with counting-sorted members.
@@ -142,23 +138,30 @@ impl CellGrid {
         }
     }
 
-    /// Calls `f` with every member of the 27 cells around sphere `s`'s cell.
+    /// Calls `f` with the slot ranges that can hold a partner of slot `a` in a later slot, in increasing
+    /// order. Slots are the grid's members in cell order (cells in raster order, fast axis first), so of
+    /// the 27 cells around `a`'s cell the later slots are: the rest of its own cell and the next cell of
+    /// its grid row, then the three cells of the next row, then the nine cells of the next layer. Each
+    /// row's cells are contiguous, so that is at most five ranges, and the partners come out sorted.
     #[inline]
-    fn for_each_near(&self, s: usize, mut f: impl FnMut(u32)) {
-        let c = self.cell_of_sphere[s] as i64;
-        let (nx, ny) = (self.dims[0], self.dims[1]);
+    fn for_each_later(&self, a: usize, mut f: impl FnMut(std::ops::Range<usize>)) {
+        let c = self.cell_of_sphere[self.items[a] as usize] as i64;
+        let [nx, ny, nz] = self.dims;
         let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
-        for z in (cz - 1).max(0)..=(cz + 1).min(self.dims[2] - 1) {
+        let (x0, x1) = ((cx - 1).max(0), (cx + 1).min(nx - 1));
+        // Slots of cells x0..=x1 of grid row (z, y).
+        let row = |z: i64, y: i64| {
+            let r = (z * ny + y) * nx;
+            self.cell_start[(r + x0) as usize] as usize
+                ..self.cell_start[(r + x1) as usize + 1] as usize
+        };
+        f(a + 1..row(cz, cy).end);
+        if cy + 1 < ny {
+            f(row(cz, cy + 1));
+        }
+        if cz + 1 < nz {
             for y in (cy - 1).max(0)..=(cy + 1).min(ny - 1) {
-                let row = (z * ny + y) * nx;
-                let x0 = (cx - 1).max(0);
-                let x1 = (cx + 1).min(nx - 1);
-                // Cells x0..=x1 of one grid row are contiguous in `items`.
-                let a = self.cell_start[(row + x0) as usize] as usize;
-                let b = self.cell_start[(row + x1) as usize + 1] as usize;
-                for &j in &self.items[a..b] {
-                    f(j);
-                }
+                f(row(cz + 1, y));
             }
         }
     }
@@ -211,28 +214,36 @@ impl NeighborList {
         }
         let m = sphere_of_slot.len();
 
+        // The candidates' centres, radii and bodies by slot, so that the search reads them in order.
+        let slot_pos: Vec<DVec3> = sphere_of_slot
+            .iter()
+            .map(|&s| spheres.pos[s as usize])
+            .collect();
+        let slot_radius: Vec<f64> = sphere_of_slot
+            .iter()
+            .map(|&s| spheres.radius_m[s as usize])
+            .collect();
+        let slot_body: Vec<u32> = sphere_of_slot
+            .iter()
+            .map(|&s| spheres.body[s as usize])
+            .collect();
         // Contiguous runs of rows, each row sorted by partner slot, concatenated in order: deterministic.
         let runs: Vec<Vec<[u32; 2]>> = (0..m)
             .into_par_iter()
             .with_min_len(512)
             .fold(Vec::new, |mut acc, a| {
-                let start = acc.len();
-                let i = sphere_of_slot[a] as usize;
-                let xi = spheres.pos[i];
-                let ri = spheres.radius_m[i];
-                let bi = spheres.body[i];
-                grid.for_each_near(i, |j| {
-                    let ju = j as usize;
-                    let b = slot_of_sphere[ju];
-                    if (b as usize) <= a || spheres.body[ju] == bi {
-                        return;
-                    }
-                    let reach = ri + spheres.radius_m[ju] + skin;
-                    if (spheres.pos[ju] - xi).length_squared() < reach * reach {
-                        acc.push([a as u32, b]);
+                let (xi, ri, bi) = (slot_pos[a], slot_radius[a], slot_body[a]);
+                grid.for_each_later(a, |later| {
+                    for b in later {
+                        if slot_body[b] == bi {
+                            continue;
+                        }
+                        let reach = ri + slot_radius[b] + skin;
+                        if (slot_pos[b] - xi).length_squared() < reach * reach {
+                            acc.push([a as u32, b as u32]);
+                        }
                     }
                 });
-                acc[start..].sort_unstable();
                 acc
             })
             .collect();
@@ -261,32 +272,18 @@ impl NeighborList {
                 [i.min(j), i.max(j)]
             })
             .collect();
-        // Keys by stable sphere id: indices change when the world renumbers its bodies.
-        let id = |s: u32| spheres.id[s as usize];
-        let pair_keys = sorted_keys(pair_spheres.iter().map(|&[i, j]| {
-            let (a, b) = (id(i), id(j));
-            [a.min(b), a.max(b)]
-        }));
-        let pair_flipped: Vec<bool> = pairs
-            .iter()
-            .map(|p| id(sphere_of_slot[p[0] as usize]) > id(sphere_of_slot[p[1] as usize]))
-            .collect();
-        let wall_keys = sorted_keys(
-            wall_pairs
-                .iter()
-                .map(|p| [id(sphere_of_slot[p[0] as usize]), p[1]]),
-        );
-        self.history = carry_columns(
-            (&self.pair_keys, &self.pair_flipped, &self.history),
-            (&pair_keys, &pair_flipped),
-        );
-        self.wall_history = carry_columns(
-            (&self.wall_keys, &[], &self.wall_history),
-            (&wall_keys, &[]),
-        );
-        self.pair_keys = pair_keys;
-        self.pair_flipped = pair_flipped;
-        self.wall_keys = wall_keys;
+        // Each pair's and wall candidate's place in the last build's lists, by its spheres' slots then.
+        let last = LastBuild {
+            slot_of_sphere: &self.slot_of_sphere,
+            pairs: &self.pairs,
+            row_start: &self.row_start,
+            wall_pairs: &self.wall_pairs,
+            wall_row_start: &self.wall_row_start,
+        };
+        let pair_from = last.pair_places(&pairs, &sphere_of_slot);
+        let wall_from = last.wall_places(&wall_pairs, &sphere_of_slot);
+        self.history = carry_columns(&self.history, &pair_from);
+        self.wall_history = carry_columns(&self.wall_history, &wall_from);
         self.pos_at_build = sphere_of_slot
             .iter()
             .map(|&s| spheres.pos[s as usize])
@@ -365,79 +362,194 @@ fn cut_blocks(pairs: &[[u32; 2]], row_start: &[u32], m: usize) -> Vec<u32> {
     bounds
 }
 
-/// A history key (sphere ids, or sphere id and wall) with its position in the list.
-type Key = ([u32; 2], u32);
+/// The last build's lists, by the slots of that build: where a contact's history was.
+struct LastBuild<'a> {
+    /// Each sphere's slot at the last build, by today's sphere index (kept so across renumbering;
+    /// `u32::MAX`, or past the end, for a sphere that had none).
+    slot_of_sphere: &'a [u32],
+    pairs: &'a [[u32; 2]],
+    row_start: &'a [u32],
+    wall_pairs: &'a [[u32; 2]],
+    wall_row_start: &'a [u32],
+}
 
-/// Keys with their positions, sorted by key.
-fn sorted_keys(keys: impl Iterator<Item = [u32; 2]>) -> Vec<Key> {
-    let mut v: Vec<Key> = keys.enumerate().map(|(k, key)| (key, k as u32)).collect();
-    v.sort_unstable();
-    v
+/// Where a contact's history was at the last build: its position in that build's list, and whether it
+/// turns round (−h: the pair's lower slot now holds its other sphere; both springs change sign when i and
+/// j swap). `None` for a contact that is new.
+type Place = Option<(u32, bool)>;
+
+impl LastBuild<'_> {
+    fn slot(&self, sphere: u32) -> Option<u32> {
+        let slot = self.slot_of_sphere.get(sphere as usize).copied()?;
+        (slot != u32::MAX).then_some(slot)
+    }
+
+    /// Positions `row_start[a]..row_start[a + 1]` of `list`: the entries starting at slot `a`.
+    fn row<'b>(list: &'b [[u32; 2]], row_start: &[u32], a: u32) -> (usize, &'b [[u32; 2]]) {
+        let (lo, hi) = (row_start[a as usize], row_start[a as usize + 1]);
+        (lo as usize, &list[lo as usize..hi as usize])
+    }
+
+    /// The places of new pairs (slots (a, b) of `sphere_of_slot`): the pair of the same two spheres, found
+    /// in the row of the lower of their two old slots (rows are a few entries long).
+    fn pair_places(&self, pairs: &[[u32; 2]], sphere_of_slot: &[u32]) -> Vec<Place> {
+        pairs
+            .iter()
+            .map(|&[a, b]| {
+                let (i, j) = (sphere_of_slot[a as usize], sphere_of_slot[b as usize]);
+                let (oa, ob) = (self.slot(i)?, self.slot(j)?);
+                let (lo, hi) = (oa.min(ob), oa.max(ob));
+                let (start, row) = Self::row(self.pairs, self.row_start, lo);
+                let k = row.iter().position(|p| p[1] == hi)?;
+                Some(((start + k) as u32, oa > ob))
+            })
+            .collect()
+    }
+
+    /// The places of new wall candidates (slot, wall): the same sphere and wall in the sphere's old row.
+    fn wall_places(&self, wall_pairs: &[[u32; 2]], sphere_of_slot: &[u32]) -> Vec<Place> {
+        wall_pairs
+            .iter()
+            .map(|&[a, w]| {
+                let oa = self.slot(sphere_of_slot[a as usize])?;
+                let (start, row) = Self::row(self.wall_pairs, self.wall_row_start, oa);
+                let k = row.iter().position(|p| p[1] == w)?;
+                Some(((start + k) as u32, false))
+            })
+            .collect()
+    }
 }
 
 /// [`carry_history`] for each column; the rolling spring's only where it has one.
-fn carry_columns(
-    (old_keys, old_flipped, old): (&[Key], &[bool], &HistoryColumns),
-    new: (&[Key], &[bool]),
-) -> HistoryColumns {
+fn carry_columns(old: &HistoryColumns, places: &[Place]) -> HistoryColumns {
     let roll = &old.roll_torque_nm;
     HistoryColumns {
-        shear_m: carry_history((old_keys, old_flipped, &old.shear_m), new),
+        shear_m: carry_history(&old.shear_m, places),
         roll_torque_nm: if roll.is_empty() {
             Vec::new()
         } else {
-            carry_history((old_keys, old_flipped, roll), new)
+            carry_history(roll, places)
         },
     }
 }
 
-/// Merge walk over two sorted key lists: persisting keys keep their history (turned round, −h, when the
-/// orientation flag differs: both springs change sign when i and j swap; an empty flag list means never
-/// flipped), new ones start at zero. Returns the history aligned with the new list's positions.
+/// The new list's history: each persisting contact's old history (turned round where its place says so),
+/// new ones at zero.
 fn carry_history<H: Copy + Default + std::ops::Neg<Output = H>>(
-    (old_keys, old_flipped, old_history): (&[Key], &[bool], &[H]),
-    (new_keys, new_flipped): (&[Key], &[bool]),
+    old_history: &[H],
+    places: &[Place],
 ) -> Vec<H> {
-    let flipped = |flags: &[bool], pos: u32| flags.get(pos as usize).copied().unwrap_or(false);
-    let mut out = vec![H::default(); new_keys.len()];
-    let mut k = 0;
-    for &(key, pos) in new_keys {
-        while k < old_keys.len() && old_keys[k].0 < key {
-            k += 1;
-        }
-        if k < old_keys.len()
-            && old_keys[k].0 == key
-            && let Some(h) = old_history.get(old_keys[k].1 as usize)
-        {
-            out[pos as usize] = if flipped(old_flipped, old_keys[k].1) == flipped(new_flipped, pos)
-            {
-                *h
-            } else {
-                -*h
-            };
-        }
-    }
-    out
+    places
+        .iter()
+        .map(|place| {
+            match place.and_then(|(k, turned)| Some((*old_history.get(k as usize)?, turned))) {
+                Some((h, false)) => h,
+                Some((h, true)) => -h,
+                None => H::default(),
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// A pair's spring between spheres of ids p < q, seen from p (antisymmetric: −g seen from q).
+    fn spring_of(p: u32, q: u32) -> DVec3 {
+        DVec3::new(p as f64, q as f64, 1.0)
+    }
+
+    /// The spring each pair and wall candidate of `nl` holds when history follows the spheres: the pair
+    /// seen from its lower slot's sphere, by the spheres' ids.
+    fn springs_by_identity(nl: &NeighborList, spheres: &Spheres) -> (Vec<DVec3>, Vec<DVec3>) {
+        let id = |slot: u32| spheres.id[nl.sphere_of_slot[slot as usize] as usize];
+        let pairs = (nl.pairs.iter())
+            .map(|&[a, b]| {
+                let (p, q) = (id(a), id(b));
+                if p < q {
+                    spring_of(p, q)
+                } else {
+                    -spring_of(q, p)
+                }
+            })
+            .collect();
+        let walls = (nl.wall_pairs.iter())
+            .map(|&[a, w]| DVec3::new(id(a) as f64, w as f64, 2.0))
+            .collect();
+        (pairs, walls)
+    }
+
+    /// Across a rebuild that moves the spheres, after their arrays were renumbered, every pair and wall
+    /// candidate that persists keeps its spring, turned round when the other sphere now holds the lower
+    /// slot; new ones start at zero.
     #[test]
-    fn history_survives_a_rebuild_by_pair_identity() {
-        let h = DVec3::splat;
-        let old = sorted_keys([[0, 3], [0, 1], [2, 5]].into_iter());
-        let new = sorted_keys([[2, 5], [0, 2], [1, 4], [0, 3]].into_iter());
-        let carried = carry_history((&old, &[], &[h(2.0), h(1.0), h(3.0)]), (&new, &[]));
-        assert_eq!(carried, vec![h(3.0), DVec3::ZERO, DVec3::ZERO, h(2.0)]);
-        // Pair [2, 5] had sphere 5 in its lower slot and now has sphere 2 there: its spring turns round.
-        let turned = carry_history(
-            (&old, &[false, false, true], &[h(2.0), h(1.0), h(3.0)]),
-            (&new, &[false, false, false, false]),
+    fn history_follows_the_spheres_across_renumbering_and_rebuilds() {
+        let mut spheres = random_spheres(800, 7);
+        let n = spheres.pos.len();
+        let include = vec![true; n];
+        let floor = Wall::fixed(
+            crate::dem::walls::WallShape::Plane {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+            },
+            0,
         );
-        assert_eq!(turned[0], h(-3.0));
-        assert_eq!(turned[3], h(2.0));
+        let walls = [floor];
+        let mut nl = NeighborList::new(0.002);
+        nl.rebuild(&spheres, &include, &walls);
+        let (old_pairs, old_walls) = springs_by_identity(&nl, &spheres);
+        nl.history.shear_m = old_pairs.clone();
+        nl.wall_history.shear_m = old_walls.clone();
+        let old_ids: std::collections::HashSet<[u32; 2]> = (nl.pairs.iter())
+            .map(|&[a, b]| {
+                let id = |s: u32| spheres.id[nl.sphere_of_slot[s as usize] as usize];
+                [id(a).min(id(b)), id(a).max(id(b))]
+            })
+            .collect();
+
+        // Renumber the spheres (reversed), as a world does after a rebuild, then move them.
+        let sphere_order: Vec<u32> = (0..n as u32).rev().collect();
+        spheres.pos.reverse();
+        spheres.radius_m.reverse();
+        spheres.body.reverse();
+        spheres.id.reverse();
+        nl.renumber_spheres(&sphere_order);
+        let mut rng = crate::rng::SeededRng::new(3);
+        for x in &mut spheres.pos {
+            *x += DVec3::new(rng.range(-0.003, 0.003), rng.range(-0.003, 0.003), 0.0);
+        }
+        nl.rebuild(&spheres, &include, &walls);
+
+        let (expected_pairs, expected_walls) = springs_by_identity(&nl, &spheres);
+        let id = |s: u32| spheres.id[nl.sphere_of_slot[s as usize] as usize];
+        let (mut kept, mut turned, mut new) = (0, 0, 0);
+        for (k, &[a, b]) in nl.pairs.iter().enumerate() {
+            let (p, q) = (id(a), id(b));
+            if old_ids.contains(&[p.min(q), p.max(q)]) {
+                assert_eq!(nl.history.shear_m[k], expected_pairs[k], "pair {p}-{q}");
+                kept += 1;
+                turned += (p > q) as usize;
+            } else {
+                assert_eq!(nl.history.shear_m[k], DVec3::ZERO, "new pair {p}-{q}");
+                new += 1;
+            }
+        }
+        // The lower slot changes sphere for some pairs and not others, and some pairs are new.
+        assert!(kept > 100 && turned > 10 && kept - turned > 10 && new > 10);
+        let old_wall_ids: std::collections::HashSet<u32> =
+            old_walls.iter().map(|h| h.x as u32).collect();
+        let mut walls_kept = 0;
+        for (k, &[a, _]) in nl.wall_pairs.iter().enumerate() {
+            let expected = if old_wall_ids.contains(&id(a)) {
+                walls_kept += 1;
+                expected_walls[k]
+            } else {
+                DVec3::ZERO
+            };
+            assert_eq!(nl.wall_history.shear_m[k], expected);
+        }
+        assert!(walls_kept > 10, "{walls_kept} wall candidates kept");
     }
 
     fn random_spheres(n: u32, seed: u64) -> Spheres {

@@ -27,8 +27,33 @@ pub fn spatial_order(bodies: &Bodies, slot_of_sphere: &[u32]) -> Option<Vec<u32>
     if keys.is_sorted() {
         return None;
     }
-    let mut order: Vec<u32> = (0..bodies.len() as u32).collect();
-    order.sort_by_key(|&b| keys[b as usize]);
+    // The stable sort by key, without a sort: within each group (active, then inactive), the bodies with
+    // a slot go by it (each slot has one sphere, so a body's smallest slot is its own), then those
+    // without, in index order.
+    let slots_end = keys
+        .iter()
+        .filter(|k| k.1 != u32::MAX)
+        .map(|k| k.1 as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let mut order = Vec::with_capacity(keys.len());
+    let mut by_slot = vec![u32::MAX; slots_end];
+    for inactive in [false, true] {
+        by_slot.fill(u32::MAX);
+        let keys = &keys;
+        let group = || (0..keys.len()).filter(move |&b| keys[b].0 == inactive);
+        for b in group().filter(|&b| keys[b].1 != u32::MAX) {
+            by_slot[keys[b].1 as usize] = b as u32;
+        }
+        order.extend(by_slot.iter().copied().filter(|&b| b != u32::MAX));
+        order.extend(group().filter(|&b| keys[b].1 == u32::MAX).map(|b| b as u32));
+    }
+    if order.len() != keys.len() {
+        // Two bodies with one slot: not a layout a neighbour list makes; the sort still orders them.
+        order = (0..keys.len() as u32).collect();
+        order.sort_by_key(|&b| keys[b as usize]);
+    }
+    debug_assert!(order.is_sorted_by_key(|&b| keys[b as usize]));
     Some(order)
 }
 
