@@ -210,7 +210,7 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
         let mut quads = in_window.chunks_exact(LANES);
         for (q, quad) in quads.by_ref().enumerate() {
             let [p0, p1, p2, p3] = [quad[0], quad[1], quad[2], quad[3]];
-            let ball = |s: u32| balls[s as usize];
+            let ball = |s: u32| &balls[s as usize];
             let bits = spheres_touch_lanes(
                 [ball(p0[0]), ball(p1[0]), ball(p2[0]), ball(p3[0])],
                 [ball(p0[1]), ball(p1[1]), ball(p2[1]), ball(p3[1])],
@@ -229,9 +229,15 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                 spheres_touch(balls[a as usize], balls[b as usize]),
             );
         }
+        // A pair apart is stored a zero spring only when it holds another value (bit for bit, so a −0
+        // too): most pairs apart were apart in the last step too, and a load and a predictable branch
+        // cost less than a 24-byte store.
+        let is_zero = |v: DVec3| (v.x.to_bits() | v.y.to_bits() | v.z.to_bits()) == 0;
         for &k in &apart[..m] {
-            shear[k] = DVec3::ZERO;
-            if spring {
+            if !is_zero(shear[k]) {
+                shear[k] = DVec3::ZERO;
+            }
+            if spring && !is_zero(roll[k]) {
                 roll[k] = DVec3::ZERO;
             }
         }
