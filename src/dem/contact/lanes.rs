@@ -343,7 +343,37 @@ impl Row {
 /// Four rows (one per lane) as four batches: the rows' first values, their second values, and so on.
 #[inline(always)]
 pub fn columns(rows: [&Row; LANES]) -> [Batch; 4] {
-    transpose(rows.map(|r| f64x4::new(r.0)))
+    columns_of(rows.map(|r| &r.0))
+}
+
+/// Four arrays in memory (one per lane) as four batches: [`transpose`] of them. With AVX, the arrays'
+/// 128-bit halves are loaded into the halves of registers and then unpacked: the transpose of four
+/// registers needs two lane-crossing permutes (`vperm2f128`, 8 micro-ops each on Zen 1, AMD EPYC
+/// 7001), two 128-bit loads and an insert cost about 3.
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[inline(always)]
+pub fn columns_of(rows: [&[f64; 4]; LANES]) -> [Batch; 4] {
+    use safe_arch::{m128d, set_m128d_m256d, unpack_hi_m256d, unpack_lo_m256d};
+    let half = |r: &[f64; 4], h: usize| m128d::from_array([r[2 * h], r[2 * h + 1]]);
+    // (r0.0 r0.1 r2.0 r2.1), (r1.0 r1.1 r3.0 r3.1), (r0.2 r0.3 r2.2 r2.3), (r1.2 r1.3 r3.2 r3.3).
+    let lo02 = set_m128d_m256d(half(rows[2], 0), half(rows[0], 0));
+    let lo13 = set_m128d_m256d(half(rows[3], 0), half(rows[1], 0));
+    let hi02 = set_m128d_m256d(half(rows[2], 1), half(rows[0], 1));
+    let hi13 = set_m128d_m256d(half(rows[3], 1), half(rows[1], 1));
+    [
+        unpack_lo_m256d(lo02, lo13),
+        unpack_hi_m256d(lo02, lo13),
+        unpack_lo_m256d(hi02, hi13),
+        unpack_hi_m256d(hi02, hi13),
+    ]
+    .map(bytemuck::cast)
+}
+
+/// Four arrays in memory (one per lane) as four batches: [`transpose`] of them.
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+#[inline(always)]
+pub fn columns_of(rows: [&[f64; 4]; LANES]) -> [Batch; 4] {
+    transpose(rows.map(|r| f64x4::new(*r)))
 }
 
 /// A 3-vector of batches as one row per lane (fourth value zero); the inverse of [`columns`].

@@ -593,9 +593,9 @@ pub fn spheres_touch(i: [f64; 4], j: [f64; 4]) -> bool {
 /// [`spheres_touch`] for [`LANES`] pairs at once, as bits: bit `l` is set when pair `l` touches. Each
 /// lane does the scalar test's IEEE operations in its order, so the bits are the scalar answers.
 #[inline(always)]
-pub fn spheres_touch_lanes(i: [[f64; 4]; LANES], j: [[f64; 4]; LANES]) -> u32 {
-    let [xi, yi, zi, ri] = lanes::transpose(i.map(Batch::new));
-    let [xj, yj, zj, rj] = lanes::transpose(j.map(Batch::new));
+pub fn spheres_touch_lanes(i: [&[f64; 4]; LANES], j: [&[f64; 4]; LANES]) -> u32 {
+    let [xi, yi, zi, ri] = lanes::columns_of(i);
+    let [xj, yj, zj, rj] = lanes::columns_of(j);
     let (dx, dy, dz) = (xi - xj, yi - yj, zi - zj);
     let sum_r = ri + rj;
     let dist_sq = dx * dx + dy * dy + dz * dz;
@@ -735,7 +735,7 @@ mod tests {
         for group in cases.chunks(LANES) {
             let i: [[f64; 4]; LANES] = std::array::from_fn(|l| group[l].0);
             let j: [[f64; 4]; LANES] = std::array::from_fn(|l| group[l].1);
-            let bits = spheres_touch_lanes(i, j);
+            let bits = spheres_touch_lanes(i.each_ref(), j.each_ref());
             for l in 0..LANES {
                 let scalar = spheres_touch(i[l], j[l]);
                 assert_eq!(bits >> l & 1 == 1, scalar, "lane {l}: {:?}", group[l]);
