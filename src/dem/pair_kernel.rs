@@ -186,8 +186,6 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
     } = block;
     let mut contacts = 0usize;
     let mut worst = (0.0, usize::MAX);
-    let mut touching = [0usize; TOUCH_WINDOW];
-    let mut apart = [0usize; TOUCH_WINDOW];
     let fields = model.side_fields();
     // The rolling spring's column is read and written only by a model that has the spring; for the
     // default model's copy the compiler drops it.
@@ -198,15 +196,11 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
     } = history;
     for (w, in_window) in pairs.chunks(TOUCH_WINDOW).enumerate() {
         let window = w * TOUCH_WINDOW;
-        let (mut n, mut m) = (0, 0);
-        // Branch-free: a third of the pairs are apart, in no pattern a predictor could learn. n and m
-        // are at most j < TOUCH_WINDOW; the remainder only tells the compiler so (no bounds checks).
-        let mut sort = |j: usize, touch: bool| {
-            touching[n % TOUCH_WINDOW] = window + j;
-            apart[m % TOUCH_WINDOW] = window + j;
-            n += touch as usize;
-            m += !touch as usize;
-        };
+        // Bit j of `touch` is set when pair window + j touches. The pairs touching and apart are then
+        // read off its bits in increasing order (a bit scan each): no lists of them are stored, and
+        // no branch follows the test, whose answers (a third of the pairs are apart) come in no
+        // pattern a predictor could learn.
+        let mut touch = 0u64;
         let mut quads = in_window.chunks_exact(LANES);
         for (q, quad) in quads.by_ref().enumerate() {
             let [p0, p1, p2, p3] = [quad[0], quad[1], quad[2], quad[3]];
@@ -215,25 +209,25 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                 [ball(p0[0]), ball(p1[0]), ball(p2[0]), ball(p3[0])],
                 [ball(p0[1]), ball(p1[1]), ball(p2[1]), ball(p3[1])],
             );
-            for l in 0..LANES {
-                sort(q * LANES + l, bits >> l & 1 == 1);
-            }
+            touch |= u64::from(bits) << (q * LANES);
         }
         // The last few pairs of a block one at a time: padding them into a quad like a short batch
         // made every window's loop slower (pairs 36.7-42.8 -> 46.8-60.5 ns per sphere-step, 2026-12-15,
         // sixth session).
         let done = in_window.len() - quads.remainder().len();
         for (j, &[a, b]) in quads.remainder().iter().enumerate() {
-            sort(
-                done + j,
-                spheres_touch(balls[a as usize], balls[b as usize]),
-            );
+            let t = spheres_touch(balls[a as usize], balls[b as usize]);
+            touch |= u64::from(t) << (done + j);
         }
+        let in_use = u64::MAX >> (TOUCH_WINDOW - in_window.len());
         // A pair apart is stored a zero spring only when it holds another value (bit for bit, so a −0
         // too): most pairs apart were apart in the last step too, and a load and a predictable branch
         // cost less than a 24-byte store.
         let is_zero = |v: DVec3| (v.x.to_bits() | v.y.to_bits() | v.z.to_bits()) == 0;
-        for &k in &apart[..m] {
+        let mut apart = !touch & in_use;
+        while apart != 0 {
+            let k = window + apart.trailing_zeros() as usize;
+            apart &= apart - 1;
             if !is_zero(shear[k]) {
                 shear[k] = DVec3::ZERO;
             }
@@ -241,9 +235,19 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                 roll[k] = DVec3::ZERO;
             }
         }
-        for batch in touching[..n].chunks(LANES) {
-            let ks: [usize; LANES] =
-                std::array::from_fn(|l| batch.get(l).copied().unwrap_or(batch[0]));
+        while touch != 0 {
+            // The next (up to) four touching pairs; a short last batch repeats its first pair in the
+            // unused lanes, whose results are not stored.
+            let first = window + touch.trailing_zeros() as usize;
+            let mut ks = [first; LANES];
+            let mut count = 0;
+            for k in &mut ks {
+                if touch != 0 {
+                    *k = window + touch.trailing_zeros() as usize;
+                    touch &= touch - 1;
+                    count += 1;
+                }
+            }
             let ends = ks.map(|k| pairs[k].map(|s| &kin[s as usize]));
             // The two sides' rows picked out by hand: `ends.map(|[a, _]| a)` was left an out-of-line
             // call in this large function, with the eight row addresses passed through the stack
@@ -267,7 +271,7 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
             let force = rows(f.force_i);
             let torque_i = rows_with(f.torque_i, f.roll_size_i);
             let torque_j = rows_with(f.torque_j, f.roll_size_j);
-            for (l, &k) in ks.iter().enumerate().take(batch.len()) {
+            for (l, &k) in ks.iter().enumerate().take(count) {
                 shear[k] = lanes.shear_m.lane(l);
                 if spring {
                     roll[k] = lanes.roll_torque_nm.lane(l);
@@ -285,13 +289,13 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
             }
             if ROLLING_VECTORS {
                 let (roll_i, roll_j) = (rows(f.roll_i), rows(f.roll_j));
-                for (l, &k) in ks.iter().enumerate().take(batch.len()) {
+                for (l, &k) in ks.iter().enumerate().take(count) {
                     let [a, b] = pairs[k].map(|s| s as usize - load_base);
                     load.own.roll[a].add(roll_i[l]);
                     load.roll_at(b).add(roll_j[l]);
                 }
             }
-            contacts += batch.len();
+            contacts += count;
         }
     }
     (contacts, worst)
