@@ -60,7 +60,7 @@ pub struct Spheres {
     pub pos: Vec<DVec3>,
     /// Velocity of the centre, m/s.
     pub vel: Vec<DVec3>,
-    /// Stable id: the creation index (contact history is keyed by it).
+    /// Stable id: the creation index.
     pub id: Vec<u32>,
 }
 

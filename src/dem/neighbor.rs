@@ -9,10 +9,12 @@
 //! parallel, then odd blocks: no two workers ever write the same slot, and the order of every sum is fixed
 //! by the geometry alone, not by the number of threads.
 //!
-//! History is keyed by sphere identity (sphere pair, or sphere and wall), so a merge walk over sorted keys
-//! carries it over when the slots change (no hash lookups in the hot loop). A pair's history is seen from
-//! the sphere in its lower slot; when a rebuild swaps which sphere that is, the carried history is turned
-//! round: both springs change sign (`carry_history`).
+//! History follows the spheres (sphere pair, or sphere and wall) when the slots change: each new pair
+//! takes its two spheres' slots at the last build (kept up to date when the world renumbers its spheres)
+//! and finds its old entry in the row of the lower one, a few entries long (`LastBuild`; no sort, no
+//! hash lookups in the hot loop). A pair's history is seen from the sphere in its lower slot; when a
+//! rebuild swaps which sphere that is, the carried history is turned round: both springs change sign
+//! (`carry_history`).
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -302,7 +304,7 @@ impl NeighborList {
 
     /// Follows a renumbering of the spheres (`sphere_order`: old index per new position, as
     /// `renumber::apply` returns it): the slots, pairs and histories stay, only the sphere indices
-    /// they refer to change (keys are by sphere id and need nothing).
+    /// they refer to change (so the next build finds each sphere's slot at this one).
     pub fn renumber_spheres(&mut self, sphere_order: &[u32]) {
         let mut new_of_old = vec![u32::MAX; sphere_order.len()];
         for (new, &old) in sphere_order.iter().enumerate() {

@@ -5,8 +5,9 @@
 //! the other core (measured on the bench bed with two threads: gather 25 → 11 ns, summation 17 → 7 ns per
 //! sphere-step).
 //!
-//! Bodies and spheres keep stable ids (`Bodies::id`, `Spheres::id`: their creation index), which callers,
-//! recordings and contact history use; indices are only valid until the next rebuild of such a world.
+//! Bodies and spheres keep stable ids (`Bodies::id`, `Spheres::id`: their creation index), which callers
+//! and recordings use; indices are only valid until the next rebuild of such a world (the neighbour list
+//! follows the renumbering, `NeighborList::renumber_spheres`).
 
 use crate::dem::bodies::{Bodies, Spheres};
 
