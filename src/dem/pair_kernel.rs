@@ -12,8 +12,8 @@ use glam::DVec3;
 
 use crate::dem::contact::lanes::{Batch, LANES, Row, Vec3, lane, rows, rows_with};
 use crate::dem::contact::{
-    Coefficients, ContactModel, EdemModel, HistoryLanes, HistoryRows, ModelSource, Side, SideRows,
-    sphere_sphere, spheres_touch, spheres_touch_lanes,
+    Coefficients, ContactModel, EdemModel, HistoryLanes, HistoryRows, ModelSource, PairConstants,
+    Side, SideRows, sphere_sphere_with, spheres_touch, spheres_touch_lanes,
 };
 use crate::dem::world::SphereLoad;
 
@@ -23,6 +23,8 @@ pub(crate) struct PairBlock<'a> {
     pub(crate) first_pair: usize,
     /// The block's pairs (slots).
     pub(crate) pairs: &'a [[u32; 2]],
+    /// Their R* and √m*, aligned with `pairs`.
+    pub(crate) constants: &'a [PairConstants],
     /// Their contact history (the rolling spring's column empty for models without it).
     pub(crate) history: HistoryRows<'a>,
     /// The first slot of `load`.
@@ -180,6 +182,7 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
     let PairBlock {
         first_pair,
         pairs,
+        constants,
         history,
         load_base,
         mut load,
@@ -264,7 +267,12 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                     Vec3::zero()
                 },
             };
-            let mut scratch = sphere_sphere(&side_a, &side_b);
+            let c = ks.map(|k| constants[k]);
+            let pair_constants = PairConstants {
+                r_eff_m: Batch::new(c.map(|c| c.r_eff_m)),
+                sqrt_m_eff: Batch::new(c.map(|c| c.sqrt_m_eff)),
+            };
+            let mut scratch = sphere_sphere_with(&side_a, &side_b, pair_constants);
             let frac = scratch.delta_n_m / side_a.radius_m.min(side_b.radius_m);
             let f = model.evaluate(&params, &mut scratch, &mut lanes, dt);
             // The rolling sizes ride in the torque rows' spare fourth value (`SphereLoad`).

@@ -34,8 +34,8 @@ use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
 use crate::dem::body_load::{BodyForcing, BodyState, LoadSums, half_kick};
 use crate::dem::contact::lanes::Row;
 use crate::dem::contact::{
-    Coefficients, ContactModel, ContactSide, HistoryColumns, HistoryRows, SideFields, SideRows,
-    spheres_touch, unit_or_zero,
+    Coefficients, ContactModel, ContactSide, HistoryColumns, HistoryRows, PairConstants,
+    SideFields, SideRows, spheres_touch, unit_or_zero,
 };
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::PairTable;
@@ -228,6 +228,7 @@ struct PairTask<'a> {
     block: usize,
     first_pair: usize,
     pairs: &'a [[u32; 2]],
+    constants: &'a [PairConstants],
     history: HistoryRows<'a>,
     load_base: usize,
 }
@@ -307,6 +308,9 @@ pub struct World {
     /// The index in `dense` of the material pair of every sphere pair when all spheres in the layout
     /// share one material (set at each layout refresh; a sphere's material is fixed at its creation).
     one_pair_kind: Option<usize>,
+    /// R* and √m* of each candidate pair, aligned with the neighbour list's pairs (set at each layout
+    /// refresh: radii and body masses are fixed at creation).
+    pair_constants: Vec<PairConstants>,
     shares: Shares,
     team: Option<Arc<Team>>,
     dirty: bool,
@@ -393,6 +397,7 @@ impl World {
             index_of_id: Vec::new(),
             dense,
             one_pair_kind: None,
+            pair_constants: Vec::new(),
             shares: Shares::default(),
             team: None,
             dirty: true,
@@ -517,8 +522,28 @@ impl World {
         self.inv_inertia_world = (self.bodies.quat.iter().zip(&self.bodies.inv_inertia))
             .map(|(&q, &inv)| inverse_inertia_in_world(DMat3::from_quat(q), inv))
             .collect();
+        self.pair_constants = self.pair_constants_of_layout();
         self.shares.team_size = 0;
         self.dirty = false;
+    }
+
+    /// R* and √m* of each candidate pair of the current layout, its spheres' radii and their bodies'
+    /// masses ([`PairConstants::of`], with the pair's lower slot as i, as the pair kernel takes it).
+    fn pair_constants_of_layout(&self) -> Vec<PairConstants> {
+        let nl = &self.neighbors;
+        let (radius, body, mass) = (
+            &self.spheres.radius_m,
+            &self.spheres.body,
+            &self.bodies.mass_kg,
+        );
+        nl.pairs
+            .iter()
+            .map(|p| {
+                let [i, j] = p.map(|a| nl.sphere_of_slot[a as usize] as usize);
+                let m = |s: usize| mass[body[s] as usize];
+                PairConstants::of(radius[i], radius[j], m(i), m(j))
+            })
+            .collect()
     }
 
     /// Whether the world is lone isotropic spheres with slot a = sphere a = body a for every active body
@@ -1219,6 +1244,7 @@ impl World {
         let nl = &mut self.neighbors;
         let phase = &self.shares.phases[parity];
         let pairs = &nl.pairs;
+        let constants = &self.pair_constants;
         let blocks: Vec<PairBlock<'_>> = split_history(&mut nl.history, &phase.pairs)
             .into_iter()
             .zip(split_ranges(&mut self.load, &phase.loads))
@@ -1228,6 +1254,7 @@ impl World {
                 |(((history, load), roll), (&(p0, p1), &(l0, _)))| PairBlock {
                     first_pair: p0,
                     pairs: &pairs[p0..p1],
+                    constants: &constants[p0..p1],
                     history,
                     load_base: l0,
                     load: BlockLoads {
@@ -1274,6 +1301,7 @@ impl World {
             .collect();
         let mut histories = split_history(&mut nl.history, &sh.block_pairs).into_iter();
         let pairs = &nl.pairs;
+        let constants = &self.pair_constants;
         let mut waves: [Vec<PairTask<'_>>; 2] = [Vec::new(), Vec::new()];
         for (k, &(p0, p1)) in sh.block_pairs.iter().enumerate() {
             let Some(history) = histories.next() else {
@@ -1283,6 +1311,7 @@ impl World {
                 block: k,
                 first_pair: p0,
                 pairs: &pairs[p0..p1],
+                constants: &constants[p0..p1],
                 history,
                 load_base: sh.block_slots[k].0,
             });
@@ -1312,6 +1341,7 @@ impl World {
             let block = PairBlock {
                 first_pair: task.first_pair,
                 pairs: task.pairs,
+                constants: task.constants,
                 history: task.history,
                 load_base: task.load_base,
                 load: BlockLoads {

@@ -603,6 +603,28 @@ pub fn spheres_touch_lanes(i: [&[f64; 4]; LANES], j: [&[f64; 4]; LANES]) -> u32 
     touch.move_mask() as u32
 }
 
+/// What a sphere pair's contacts need of its radii and masses, which never change:
+/// R* = R_i R_j/(R_i + R_j), m, and √m* with m* = m_i m_j/(m_i + m_j), kg (physics.md §1.2; m* of the
+/// owning bodies' masses, §1.6).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairConstants<T = f64> {
+    /// R*, m.
+    pub r_eff_m: T,
+    /// √m*, kg^½.
+    pub sqrt_m_eff: T,
+}
+
+impl<T: Real> PairConstants<T> {
+    /// R* and √m* of radii R_i, R_j (m) and body masses m_i, m_j (kg).
+    #[inline(always)]
+    pub fn of(radius_i_m: T, radius_j_m: T, mass_i_kg: T, mass_j_kg: T) -> Self {
+        Self {
+            r_eff_m: radius_i_m * radius_j_m / (radius_i_m + radius_j_m),
+            sqrt_m_eff: (mass_i_kg * mass_j_kg / (mass_i_kg + mass_j_kg)).sqrt(),
+        }
+    }
+}
+
 /// Geometry stage for two overlapping spheres (see [`spheres_touch`]):
 ///
 /// d = x_i − x_j, δn = R_i + R_j − |d|, en = d/|d|, c = R − δn/2,
@@ -610,6 +632,19 @@ pub fn spheres_touch_lanes(i: [&[f64; 4]; LANES], j: [&[f64; 4]; LANES]) -> u32 
 /// (physics.md §1.1, §1.2).
 #[inline(always)]
 pub fn sphere_sphere<T: Real>(i: &Side<T>, j: &Side<T>) -> ContactScratch<T> {
+    let constants = PairConstants::of(i.radius_m, j.radius_m, i.body_mass_kg, j.body_mass_kg);
+    sphere_sphere_with(i, j, constants)
+}
+
+/// [`sphere_sphere`] with the pair's R* and √m* given (computed once per pair at each neighbour
+/// rebuild, by the same operations, so the same bits: on Zen 1 the two divisions and the square root
+/// per contact kept the divider busy enough to cost the pair phase a tenth).
+#[inline(always)]
+pub fn sphere_sphere_with<T: Real>(
+    i: &Side<T>,
+    j: &Side<T>,
+    constants: PairConstants<T>,
+) -> ContactScratch<T> {
     let d = i.pos - j.pos;
     let sum_r = i.radius_m + j.radius_m;
     let dist = d.length_squared().sqrt();
@@ -627,8 +662,8 @@ pub fn sphere_sphere<T: Real>(i: &Side<T>, j: &Side<T>) -> ContactScratch<T> {
     ContactScratch {
         en,
         delta_n_m: delta_n,
-        r_eff_m: i.radius_m * j.radius_m / sum_r,
-        sqrt_m_eff: (i.body_mass_kg * j.body_mass_kg / (i.body_mass_kg + j.body_mass_kg)).sqrt(),
+        r_eff_m: constants.r_eff_m,
+        sqrt_m_eff: constants.sqrt_m_eff,
         vn_m_s: vn,
         vtr_m_s: vtr,
         lever_i_m: lever_i,
