@@ -1,8 +1,9 @@
 //! The sphere–sphere pair kernel: the contacts of one block of the neighbour list, four at a time.
 //!
-//! Per window of pairs: a touch test one pair at a time (branch-free), then the touching pairs in batches
-//! of [`LANES`] through the contact stages in SIMD lanes (`contact/lanes.rs`), then their loads added one
-//! by one in pair order. Each lane does the scalar IEEE operations of a single contact, so a contact's
+//! Per window of 64 pairs: a touch test four pairs at a time (branch-free), its answers the bits of one
+//! word, then the touching pairs, read off those bits, in batches of [`LANES`] through the contact stages
+//! in SIMD lanes (`contact/lanes.rs`, with each pair's R* and √m* from the layout refresh), then their
+//! loads added one by one in pair order. Each lane does the scalar IEEE operations of a single contact, so a contact's
 //! forces do not depend on which batch it falls in, and the sums are those of a one-pair-at-a-time loop:
 //! the result is the same for any thread count and batching (`tests/contact_batch.rs`,
 //! `tests/determinism.rs`). The kernel is compiled several times over (`pair_block`): for the default
