@@ -35,7 +35,7 @@ use crate::dem::body_load::{BodyForcing, BodyState, LoadSums, half_kick};
 use crate::dem::contact::lanes::Row;
 use crate::dem::contact::{
     Coefficients, ContactModel, ContactSide, HistoryColumns, HistoryRows, PairConstants,
-    SideFields, SideRows, spheres_touch, unit_or_zero,
+    SideFields, SideRows, spheres_touch, unit_or_zero, write_omega_units,
 };
 use crate::dem::integrate::{RotationScheme, rotate_body};
 use crate::dem::mixing::PairTable;
@@ -1068,6 +1068,10 @@ impl World {
         let stage = WallStage::new(&self.walls, nl, &self.dense, self.table.len(), &self.config);
         let limit_sq = nl.rebuild_limit_sq();
         let fields = self.slot_fields();
+        let without_omega_unit = SideFields {
+            omega_unit: false,
+            ..fields
+        };
         let pos_at_build = &nl.pos_at_build;
         let Bodies {
             pos,
@@ -1161,21 +1165,24 @@ impl World {
                 kick_drift((&mut xk, &mut vk, &mut lk), f, t, inv_mass[k], h, dt);
                 // A lone sphere is isotropic: ω = L/I, as in `kick_drift_place`.
                 let wk = lk * inv_inertia[k].x;
-                let wuk = unit_or_zero(wk);
                 l[k] = lk;
                 let side = ContactSide {
                     pos: xk,
                     vel: vk,
                     omega: wk,
-                    omega_unit: wuk,
+                    // Written after the loop, four at a time (`write_omega_units`).
+                    omega_unit: DVec3::ZERO,
                     radius_m: radius_m[k],
                     body_mass_kg: mass_kg[k],
                     body_com: xk,
                 };
                 let m = material[k] as usize;
-                write_slot(&mut kin[k], &mut balls[k], &side, m, fields);
+                write_slot(&mut kin[k], &mut balls[k], &side, m, without_omega_unit);
                 moved |= (xk - pos_at_build[k]).length_squared() > limit_sq;
                 load[k] = SphereLoad::default();
+            }
+            if fields.omega_unit {
+                write_omega_units(kin);
             }
             // The rolling-vector rows (empty for models without rolling vectors), cleared once the
             // pending kick above has read them.

@@ -298,6 +298,33 @@ pub fn unit_or_zero(omega: DVec3) -> DVec3 {
     DVec3::new(x, y, z)
 }
 
+/// Sets each record's ω̂ row to [`unit_or_zero`] of its ω row, [`LANES`] records at a time.
+///
+/// Why in lanes: in the fused pass of lone spheres, one sphere's ω̂ (a square root, then a division)
+/// was a chain of about 30 ns that the next sphere's work could not overlap, and it held about half of
+/// that pass's cpu-clock samples (2026-12-18). Four spheres' chains in one packed square root and three
+/// packed divisions cost little more than one. Each lane does the scalar function's IEEE operations,
+/// so the bits are the same.
+#[inline(always)]
+pub fn write_omega_units(records: &mut [SideRows]) {
+    let mut quads = records.chunks_exact_mut(LANES);
+    for quad in &mut quads {
+        let [x, y, z, _] = lanes::columns_of([
+            &quad[0].omega_material.0,
+            &quad[1].omega_material.0,
+            &quad[2].omega_material.0,
+            &quad[3].omega_material.0,
+        ]);
+        let units = lanes::rows(unit_or_zero_lanes(Vec3 { x, y, z }));
+        for (record, unit) in quad.iter_mut().zip(units) {
+            record.omega_unit = unit;
+        }
+    }
+    for record in quads.into_remainder() {
+        record.omega_unit = Row::new(unit_or_zero(record.omega_material.vector()), 0.0);
+    }
+}
+
 /// [`unit_or_zero`] lane by lane.
 #[inline(always)]
 pub fn unit_or_zero_lanes<T: Real>(omega: Vec3<T>) -> Vec3<T> {
@@ -836,6 +863,46 @@ mod tests {
                 generic.to_array().map(f64::to_bits),
                 "{w:?}"
             );
+        }
+    }
+
+    /// ω̂ written four records at a time gives each record the bits of the scalar ω/|ω|, for every
+    /// length of the run (whole quads, a remainder, both), with zero, tiny, huge and mixed-sign ω in
+    /// one quad, and leaves the ω rows alone.
+    #[test]
+    fn omega_units_in_lanes_are_the_scalar_ones() {
+        let omegas = [
+            DVec3::new(0.3, -7.0, 1e-9),
+            DVec3::ZERO,
+            DVec3::new(-0.0, 0.0, 5e-310),
+            DVec3::new(1e154, -3e153, 2e150),
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::new(-2.5, 0.0, 4.0),
+            DVec3::ZERO,
+            DVec3::new(6.0, -1e-3, -8.0),
+            DVec3::new(1e-200, 3e-201, -1e-199),
+        ];
+        for n in 0..=omegas.len() {
+            let mut records: Vec<SideRows> = omegas[..n]
+                .iter()
+                .enumerate()
+                .map(|(m, &w)| {
+                    let mut r = SideRows::default();
+                    r.omega_material = Row::new(w, m as f64);
+                    r.omega_unit = Row::new(DVec3::splat(f64::NAN), 9.0);
+                    r
+                })
+                .collect();
+            write_omega_units(&mut records);
+            for (r, &w) in records.iter().zip(&omegas[..n]) {
+                let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+                assert_eq!(
+                    bits(r.omega_unit.vector()),
+                    bits(unit_or_zero(w)),
+                    "{n}: {w:?}"
+                );
+                assert_eq!(bits(r.omega_material.vector()), bits(w));
+            }
         }
     }
 
