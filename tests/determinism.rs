@@ -517,3 +517,44 @@ fn slot_rows_left_unwritten_are_never_read() {
         }
     }
 }
+
+/// The worst overlap the pair kernel reports is, bit for bit, the largest δn/min(R_i, R_j) over all
+/// sphere pairs of different bodies, worked out pair by pair from the spheres' centres, step after step
+/// (the kernel skips the division for batches that cannot beat the worst so far).
+#[test]
+fn worst_pair_overlap_is_the_largest_over_all_sphere_pairs() {
+    for clumps in [true, false] {
+        let mut w = scene(true, clumps, false);
+        let mut rises = 0;
+        let mut last = 0.0;
+        for step in 0..400 {
+            w.step();
+            let s = &w.spheres;
+            let mut largest = 0.0f64;
+            for i in 0..s.pos.len() {
+                for j in i + 1..s.pos.len() {
+                    if s.body[i] == s.body[j] {
+                        continue;
+                    }
+                    let sum_r = s.radius_m[i] + s.radius_m[j];
+                    let dist = (s.pos[i] - s.pos[j]).length_squared().sqrt();
+                    if dist < sum_r {
+                        largest = largest.max((sum_r - dist) / s.radius_m[i].min(s.radius_m[j]));
+                    }
+                }
+            }
+            let reported = w.worst_pair_overlap.0;
+            assert_eq!(
+                reported.to_bits(),
+                largest.to_bits(),
+                "step {step}, clumps {clumps}"
+            );
+            rises += usize::from(reported > last);
+            last = reported;
+        }
+        assert!(
+            rises > 20,
+            "the worst overlap rose in only {rises} steps: nothing tested"
+        );
+    }
+}

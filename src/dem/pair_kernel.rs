@@ -10,6 +10,7 @@
 //! contact model as a constant, with one material pair or several, and for any other model.
 
 use glam::DVec3;
+use wide::CmpGt;
 
 use crate::dem::contact::lanes::{Batch, LANES, Row, Vec3, lane, rows, rows_with};
 use crate::dem::contact::{
@@ -274,7 +275,21 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                 sqrt_m_eff: Batch::new(c.map(|c| c.sqrt_m_eff)),
             };
             let mut scratch = sphere_sphere_with(&side_a, &side_b, pair_constants);
-            let frac = scratch.delta_n_m / side_a.radius_m.min(side_b.radius_m);
+            // The worst overlap δn/min(R_i, R_j): a batch whose overlaps are all at most
+            // (1 − 10⁻¹²) min(R) times the worst so far cannot beat it (the quotient's rounding is
+            // far smaller than that margin), and then the division is skipped. Nearly every batch is
+            // such a batch, and on Zen 1 the divider is the kernel's scarcest unit.
+            let min_r = side_a.radius_m.min(side_b.radius_m);
+            let delta_n = scratch.delta_n_m;
+            let bar = min_r * Batch::splat(worst.0 * (1.0 - 1e-12));
+            if delta_n.cmp_gt(bar).move_mask() & ((1 << count) - 1) != 0 {
+                let frac = delta_n / min_r;
+                for (l, &k) in ks.iter().enumerate().take(count) {
+                    if lane(frac, l) > worst.0 {
+                        worst = (lane(frac, l), first_pair + k);
+                    }
+                }
+            }
             let f = model.evaluate(&params, &mut scratch, &mut lanes, dt);
             // The rolling sizes ride in the torque rows' spare fourth value (`SphereLoad`).
             let force = rows(f.force_i);
@@ -284,9 +299,6 @@ fn contacts_of_block<const ROLLING_VECTORS: bool, C: BatchCoefficients, M: Model
                 shear[k] = lanes.shear_m.lane(l);
                 if spring {
                     roll[k] = lanes.roll_torque_nm.lane(l);
-                }
-                if lane(frac, l) > worst.0 {
-                    worst = (lane(frac, l), first_pair + k);
                 }
                 let [a, b] = pairs[k].map(|s| s as usize - load_base);
                 let la = &mut load.own.sums[a];
