@@ -70,19 +70,30 @@ impl BlockLoads<'_> {
     /// The load `i` slots after the block's first.
     #[inline(always)]
     fn at(&mut self, i: usize) -> &mut SphereLoad {
-        match i.checked_sub(self.own.sums.len()) {
-            None => &mut self.own.sums[i],
-            Some(j) => &mut self.next.sums[j],
-        }
+        // A choice of slice and index, then one access: the compiler makes the choice with conditional
+        // moves, where a match with an access in each arm was a branch, mispredicted on the pairs
+        // whose partner is near the block's end (two threads run the pair phases in one job, whose
+        // blocks have their `next` rows).
+        let n = self.own.sums.len();
+        let (rows, j) = if i < n {
+            (&mut *self.own.sums, i)
+        } else {
+            (&mut *self.next.sums, i - n)
+        };
+        &mut rows[j]
     }
 
     /// The rolling-vector row `i` slots after the block's first.
     #[inline(always)]
     fn roll_at(&mut self, i: usize) -> &mut Row {
-        match i.checked_sub(self.own.sums.len()) {
-            None => &mut self.own.roll[i],
-            Some(j) => &mut self.next.roll[j],
-        }
+        // As `at`.
+        let n = self.own.sums.len();
+        let (rows, j) = if i < n {
+            (&mut *self.own.roll, i)
+        } else {
+            (&mut *self.next.roll, i - n)
+        };
+        &mut rows[j]
     }
 }
 
