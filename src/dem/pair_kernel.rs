@@ -70,31 +70,27 @@ impl BlockLoads<'_> {
     /// The load `i` slots after the block's first.
     #[inline(always)]
     fn at(&mut self, i: usize) -> &mut SphereLoad {
-        // A choice of slice and index, then one access: the compiler makes the choice with conditional
-        // moves, where a match with an access in each arm was a branch, mispredicted on the pairs
-        // whose partner is near the block's end (two threads run the pair phases in one job, whose
-        // blocks have their `next` rows).
         let n = self.own.sums.len();
-        let (rows, j) = if i < n {
-            (&mut *self.own.sums, i)
-        } else {
-            (&mut *self.next.sums, i - n)
-        };
-        &mut rows[j]
+        pick(&mut *self.own.sums, &mut *self.next.sums, n, i)
     }
 
     /// The rolling-vector row `i` slots after the block's first.
     #[inline(always)]
     fn roll_at(&mut self, i: usize) -> &mut Row {
-        // As `at`.
         let n = self.own.sums.len();
-        let (rows, j) = if i < n {
-            (&mut *self.own.roll, i)
-        } else {
-            (&mut *self.next.roll, i - n)
-        };
-        &mut rows[j]
+        pick(&mut *self.own.roll, &mut *self.next.roll, n, i)
     }
+}
+
+/// Item `i` of `own` followed by `next`, where `own` has `n` items (the rows of one kind may be empty,
+/// so `n` is given). A choice of slice and index, then one access: the compiler makes the choice with
+/// conditional moves, where a match with an access in each arm was a branch, mispredicted on the pairs
+/// whose partner is near the block's end (on two threads the pair phases run in one job, whose blocks
+/// have their `next` rows).
+#[inline(always)]
+fn pick<'a, T>(own: &'a mut [T], next: &'a mut [T], n: usize, i: usize) -> &'a mut T {
+    let (rows, j) = if i < n { (own, i) } else { (next, i - n) };
+    &mut rows[j]
 }
 
 /// Pairs the batched kernel tests for contact before it evaluates the touching ones [`LANES`] at a
