@@ -886,11 +886,10 @@ mod tests {
             let mut records: Vec<SideRows> = omegas[..n]
                 .iter()
                 .enumerate()
-                .map(|(m, &w)| {
-                    let mut r = SideRows::default();
-                    r.omega_material = Row::new(w, m as f64);
-                    r.omega_unit = Row::new(DVec3::splat(f64::NAN), 9.0);
-                    r
+                .map(|(m, &w)| SideRows {
+                    omega_material: Row::new(w, m as f64),
+                    omega_unit: Row::new(DVec3::splat(f64::NAN), 9.0),
+                    ..Default::default()
                 })
                 .collect();
             write_omega_units(&mut records);
