@@ -300,11 +300,12 @@ pub fn unit_or_zero(omega: DVec3) -> DVec3 {
 
 /// Sets each record's ω̂ row to [`unit_or_zero`] of its ω row, [`LANES`] records at a time.
 ///
-/// Why in lanes: in the fused pass of lone spheres, one sphere's ω̂ (a square root, then a division)
-/// was a chain of about 30 ns that the next sphere's work could not overlap, and it held about half of
-/// that pass's cpu-clock samples (2026-12-18). Four spheres' chains in one packed square root and three
-/// packed divisions cost little more than one. Each lane does the scalar function's IEEE operations,
-/// so the bits are the same.
+/// Why in lanes: in the fused pass of lone spheres, one sphere's ω̂ (a scalar square root, then a packed
+/// division) held about half of that pass's cpu-clock samples, the samples right after the square root
+/// about 23 % and right after the division about 26 % (2026-12-18, Zen 1, whose divider takes one of
+/// them at a time). Here four spheres share one packed square root and three packed divisions: gather
+/// and walls 35.6 / 35.8 → 32.7 / 33.0 ns per sphere-step (short bench, one thread). Each lane does the
+/// scalar function's IEEE operations, so the bits are the same.
 #[inline(always)]
 pub fn write_omega_units(records: &mut [SideRows]) {
     let mut quads = records.chunks_exact_mut(LANES);
@@ -663,9 +664,10 @@ pub fn sphere_sphere<T: Real>(i: &Side<T>, j: &Side<T>) -> ContactScratch<T> {
     sphere_sphere_with(i, j, constants)
 }
 
-/// [`sphere_sphere`] with the pair's R* and √m* given (computed once per pair at each neighbour
-/// rebuild, by the same operations, so the same bits: on Zen 1 the two divisions and the square root
-/// per contact kept the divider busy enough to cost the pair phase a tenth).
+/// [`sphere_sphere`] with the pair's R* and √m* given, computed once per pair at each layout refresh
+/// (after each neighbour rebuild) by the same operations, so the same bits. On Zen 1 the two divisions
+/// and the square root per contact cost the pair phase about 4 %: 83.7 / 83.8 → 79.9 / 80.7 ns per
+/// sphere-step without them (short bench, one thread, 2026-12-18).
 #[inline(always)]
 pub fn sphere_sphere_with<T: Real>(
     i: &Side<T>,
