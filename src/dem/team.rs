@@ -193,85 +193,6 @@ impl Team {
 }
 
 impl Team {
-    /// Folds `f` over every item. Workers 2i and 2i + 1 share `ranges[i]` of the items, the first taking
-    /// them from the front, the second from the back, until they meet; so a pair of workers balances
-    /// itself whatever the items cost, and each keeps to its end of the range (of space, for items in
-    /// spatial order). `ranges` should hold `(size + 1) / 2` ranges; a range without a worker is left
-    /// out. Returns one accumulator per worker. Which worker folds an item depends on timing, so callers
-    /// must combine the accumulators with an operation whose result does not (a sum of integers, a
-    /// maximum with ties broken by index), and items must not share what they write.
-    pub fn fold_from_both_ends<T: Send, A: Send + Default>(
-        &self,
-        items: Vec<T>,
-        ranges: &[(usize, usize)],
-        f: impl Fn(&mut A, T) + Sync,
-    ) -> Vec<A> {
-        self.fold_in_waves(vec![(items, ranges.to_vec())], f)
-    }
-
-    /// [`Team::fold_from_both_ends`] over several waves of items in one job: each worker claims from its
-    /// range of the first wave until that range is empty, then from its range of the next, with no
-    /// barrier between the waves. An item that needs items of an earlier wave done waits for them
-    /// itself ([`Team::wait_for`]). A team of one folds the waves in order, each range in order.
-    pub fn fold_in_waves<T: Send, A: Send + Default>(
-        &self,
-        waves: Vec<Wave<T>>,
-        f: impl Fn(&mut A, T) + Sync,
-    ) -> Vec<A> {
-        if self.size == 1 {
-            // Alone, in order through its ranges: no claims, no locks.
-            let mut acc = A::default();
-            for (items, ranges) in waves {
-                let (front, back) = ranges.first().copied().unwrap_or((0, 0));
-                for item in items.into_iter().take(back).skip(front) {
-                    f(&mut acc, item);
-                }
-            }
-            return vec![acc];
-        }
-        let waves: Vec<(Vec<Claimable<T>>, Vec<RangeEnds>)> = waves
-            .into_iter()
-            .map(|(items, ranges)| {
-                (
-                    items.into_iter().map(|p| Mutex::new(Some(p))).collect(),
-                    ranges.iter().map(|&(a, b)| RangeEnds::new(a, b)).collect(),
-                )
-            })
-            .collect();
-        let outbox: Vec<Mutex<Option<A>>> = (0..self.size).map(|_| Mutex::new(None)).collect();
-        self.run(|w| {
-            let from_back = w % 2 == 1;
-            let mut acc = A::default();
-            for (items, ends) in &waves {
-                let Some(range) = ends.get(w / 2) else {
-                    continue;
-                };
-                while let Some(i) = range.claim(from_back) {
-                    let item = items.get(i).and_then(|m| {
-                        m.lock()
-                            .unwrap_or_else(std::sync::PoisonError::into_inner)
-                            .take()
-                    });
-                    if let Some(item) = item {
-                        f(&mut acc, item);
-                    }
-                }
-            }
-            if let Some(slot) = outbox.get(w) {
-                *slot
-                    .lock()
-                    .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(acc);
-            }
-        });
-        outbox
-            .into_iter()
-            .filter_map(|m| {
-                m.into_inner()
-                    .unwrap_or_else(std::sync::PoisonError::into_inner)
-            })
-            .collect()
-    }
-
     /// Within a job, spins (yielding its core now and then once the wait gets long) until `ready()`;
     /// false, without waiting further, once a share of the job has panicked (the work waited for may
     /// then never be done; the caller re-raises the panic), and at once in a team of one.
@@ -282,50 +203,6 @@ impl Team {
         }
         spin_until(|| ready() || self.shared.panicked.load(Ordering::Acquire));
         ready()
-    }
-}
-
-/// One wave of [`Team::fold_in_waves`]: its items, and per pair of workers the range of them they share.
-pub type Wave<T> = (Vec<T>, Vec<(usize, usize)>);
-
-/// An item until a worker takes it.
-type Claimable<T> = Mutex<Option<T>>;
-
-/// The unclaimed part `front..back` of a range of items, both ends in one atomic word so that a claim
-/// from either end is one compare-and-swap and the two ends never cross.
-struct RangeEnds(AtomicU64);
-
-impl RangeEnds {
-    fn new(front: usize, back: usize) -> Self {
-        Self(AtomicU64::new(Self::pack(front, back)))
-    }
-
-    fn pack(front: usize, back: usize) -> u64 {
-        // Item indices fit 32 bits (pair blocks, slots): the front in the low half, the back in the high.
-        (front as u64 & 0xffff_ffff) | ((back as u64) << 32)
-    }
-
-    /// The next item from the front (or the back), or `None` once the ends have met.
-    fn claim(&self, from_back: bool) -> Option<usize> {
-        let mut now = self.0.load(Ordering::Acquire);
-        loop {
-            let (front, back) = ((now & 0xffff_ffff) as usize, (now >> 32) as usize);
-            if front >= back {
-                return None;
-            }
-            let (next, item) = if from_back {
-                (Self::pack(front, back - 1), back - 1)
-            } else {
-                (Self::pack(front + 1, back), front)
-            };
-            match self
-                .0
-                .compare_exchange_weak(now, next, Ordering::AcqRel, Ordering::Acquire)
-            {
-                Ok(_) => return Some(item),
-                Err(seen) => now = seen,
-            }
-        }
     }
 }
 
@@ -429,7 +306,10 @@ impl Drop for Team {
     }
 }
 
-/// Splits `0..n` into `parts` contiguous ranges with about equal total `weight`.
+/// Splits `0..n` into `parts` contiguous ranges with about equal total `weight`: a range takes the
+/// next item while the item's middle lies at or before the range's goal, so that a heavy item ends up on
+/// the side of the cut where it overshoots least (taking items until the goal was reached gave the
+/// first of two workers a whole pair block more than half: 25.7 against 21.5 ns per sphere-step).
 pub fn balanced_ranges(
     n: usize,
     parts: usize,
@@ -443,8 +323,12 @@ pub fn balanced_ranges(
     for p in 1..=parts {
         let goal = total * p as u64 / parts as u64;
         let mut end = start;
-        while end < n && (acc < goal || p == parts) {
-            acc += weight(end);
+        while end < n {
+            let w = weight(end);
+            if p < parts && 2 * acc + w > 2 * goal {
+                break;
+            }
+            acc += w;
             end += 1;
         }
         out.push((start, end));
@@ -471,70 +355,6 @@ mod tests {
         }
         let sums = team.map_parts(vec![1u64, 2, 3], |x| x * 10);
         assert_eq!(sums, vec![10, 20, 30]);
-    }
-
-    #[test]
-    fn folding_from_both_ends_takes_every_item_once() {
-        for size in 1..=3 {
-            let team = Team::new(size).expect("spawn");
-            let n = 1000;
-            let ranges = balanced_ranges(n, size.div_ceil(2), |_| 1);
-            for _ in 0..50 {
-                let taken: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
-                let accs = team.fold_from_both_ends(
-                    (0..n).collect(),
-                    &ranges,
-                    |acc: &mut (u64, usize), i: usize| {
-                        taken[i].fetch_add(1, Ordering::Relaxed);
-                        acc.0 += i as u64;
-                        acc.1 += 1;
-                    },
-                );
-                assert_eq!(accs.len(), size);
-                assert!(taken.iter().all(|t| t.load(Ordering::Relaxed) == 1));
-                let (sum, count) = accs.iter().fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-                assert_eq!((sum, count), ((n * (n - 1) / 2) as u64, n));
-            }
-        }
-    }
-
-    /// The second wave's items wait for first-wave items that other workers may hold (as odd pair blocks
-    /// wait for their even neighbours), and every item runs once, after the items it waits for.
-    #[test]
-    fn waves_run_without_a_barrier_and_waits_are_met() {
-        for size in 1..=3 {
-            let team = Team::new(size).expect("spawn");
-            let n = 40;
-            let ranges = balanced_ranges(n, size.div_ceil(2), |_| 1);
-            for _ in 0..50 {
-                let done: Vec<AtomicBool> = (0..n).map(|_| AtomicBool::new(false)).collect();
-                let late = AtomicUsize::new(0);
-                let accs = team.fold_in_waves(
-                    vec![
-                        ((0..n).collect(), ranges.clone()),
-                        ((n..2 * n).collect(), ranges.clone()),
-                    ],
-                    |count: &mut usize, item: usize| {
-                        if let Some(i) = item.checked_sub(n) {
-                            // Second wave: wait for this item's first-wave neighbours and itself.
-                            let ready =
-                                |j: usize| done.get(j).is_none_or(|d| d.load(Ordering::Acquire));
-                            let met = || ready(i) && ready(i + 1) && (i == 0 || ready(i - 1));
-                            // A deadline, so that a broken wave order fails instead of hanging.
-                            let start = Instant::now();
-                            team.wait_for(|| met() || start.elapsed() > Duration::from_secs(10));
-                            assert!(met(), "item {i} of the second wave ran too early");
-                            late.fetch_add(1, Ordering::Relaxed);
-                        } else {
-                            assert!(!done[item].swap(true, Ordering::AcqRel), "{item} twice");
-                        }
-                        *count += 1;
-                    },
-                );
-                assert_eq!(accs.iter().sum::<usize>(), 2 * n);
-                assert_eq!(late.load(Ordering::Relaxed), n);
-            }
-        }
     }
 
     /// A share that waits for work of a share that panicked gives up instead of hanging, whichever
@@ -593,6 +413,9 @@ mod tests {
             assert_eq!(w[0].1, w[1].0);
         }
         assert_eq!(balanced_ranges(0, 2, |_| 1), vec![(0, 0), (0, 0)]);
+        // The cut where it misses half the least: 5 | 5 + 2, not 5 + 5 | 2.
+        let w = [5, 5, 2];
+        assert_eq!(balanced_ranges(3, 2, |i| w[i]), vec![(0, 1), (1, 3)]);
     }
 }
 

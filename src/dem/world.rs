@@ -23,10 +23,11 @@
 //! No two workers write the same element, and every sum runs in an order fixed by the geometry, so the
 //! result is bit-identical with any number of threads.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use crossbeam_utils::CachePadded;
 use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -215,10 +216,11 @@ struct Shares {
     slots: Vec<(usize, usize)>,
     /// The wall-candidate ranges of those slots.
     wall_candidates: Vec<(usize, usize)>,
-    /// The two pair phases (even blocks, odd blocks).
-    phases: [PairPhase; 2],
+    /// Per worker, its range of neighbour-list blocks in the pair phases; with more than one worker the
+    /// gather's slot shares are these blocks' slots.
+    pair_blocks: Vec<(usize, usize)>,
     /// Per block of the neighbour list: its pair range, and its own slot range (its first slot to the
-    /// next block's), for the pair phases run in one job.
+    /// next block's).
     block_pairs: Vec<(usize, usize)>,
     block_slots: Vec<(usize, usize)>,
 }
@@ -231,15 +233,6 @@ struct PairTask<'a> {
     constants: &'a [PairConstants],
     history: HistoryRows<'a>,
     load_base: usize,
-}
-
-/// One pair phase's blocks: per block its pair range and the slot range its pairs can touch, and per
-/// pair of workers the range of blocks they take from both ends (`Team::fold_from_both_ends`).
-#[derive(Clone, Debug, Default)]
-struct PairPhase {
-    pairs: Vec<(usize, usize)>,
-    loads: Vec<(usize, usize)>,
-    workers: Vec<(usize, usize)>,
 }
 
 /// Bodies, walls, materials and the pipeline state.
@@ -584,19 +577,9 @@ impl World {
             .map(|&(a, b)| (sphere_start(a), sphere_start(b)))
             .collect();
         let nl = &self.neighbors;
-        let walls_of = |a: usize| (nl.wall_row_start[a + 1] - nl.wall_row_start[a]) as u64;
-        sh.slots = balanced_ranges(nl.slots(), size, |a| 1 + walls_of(a));
-        sh.wall_candidates = sh
-            .slots
-            .iter()
-            .map(|&(a, b)| (nl.wall_row_start[a] as usize, nl.wall_row_start[b] as usize))
-            .collect();
-        // Pairs touching now, which cost the pair kernel far more than pairs apart: a bed pressed into
-        // more contacts at its bottom than at its top would otherwise give one pair of workers most of
-        // the work. Within a pair of workers the blocks are shared from both ends as they come, so with
-        // two threads there is one range and no weights are needed. Only the shares depend on it, never
-        // a result.
-        let worker_pairs = size.div_ceil(2);
+        // The pair blocks are shared by weight: pairs touching now cost the pair kernel far more than
+        // pairs apart, and a bed pressed into more contacts at its bottom than at its top would
+        // otherwise give one worker most of the work. Only the shares depend on it, never a result.
         let spheres = &self.spheres;
         let ball = |a: u32| {
             let s = nl.sphere_of_slot[a as usize] as usize;
@@ -604,9 +587,6 @@ impl World {
             [x.x, x.y, x.z, spheres.radius_m[s]]
         };
         let touching = |p0: usize, p1: usize| -> u64 {
-            if worker_pairs == 1 {
-                return 0;
-            }
             nl.pairs[p0..p1]
                 .iter()
                 .filter(|&&[a, b]| spheres_touch(ball(a), ball(b)))
@@ -624,20 +604,36 @@ impl World {
             })
             .collect();
         sh.block_slots = (0..n_blocks).map(|k| (bound(k), bound(k + 1))).collect();
-        for (parity, phase) in sh.phases.iter_mut().enumerate() {
-            let blocks: Vec<usize> = (parity..n_blocks).step_by(2).collect();
-            phase.pairs = blocks.iter().map(|&k| sh.block_pairs[k]).collect();
-            phase.loads = blocks
-                .iter()
-                .map(|&k| (bound(k), bound(k + 2).min(m)))
-                .collect();
-            let weights: Vec<u64> = phase
-                .pairs
+        sh.pair_blocks = if size == 1 {
+            vec![(0, n_blocks)]
+        } else {
+            let weights: Vec<u64> = sh
+                .block_pairs
                 .iter()
                 .map(|&(p0, p1)| 1 + (p1 - p0) as u64 + TOUCHING_PAIR_WEIGHT * touching(p0, p1))
                 .collect();
-            phase.workers = balanced_ranges(weights.len(), worker_pairs, |k| weights[k]);
-        }
+            balanced_ranges(n_blocks, size, |k| weights[k])
+        };
+        // The gather's shares end where the pair shares do: a slot's record and loads then stay with
+        // one core from the gather to the pairs and back, but for the layer of slots that the pairs of
+        // a share's last block reach in the next share (see `pair_phases`).
+        let cut = |k: usize| {
+            if k == 0 || k >= n_blocks {
+                bound(k)
+            } else {
+                (bound(k) + bound(k + 1)) / 2
+            }
+        };
+        sh.slots = sh
+            .pair_blocks
+            .iter()
+            .map(|&(k0, k1)| (cut(k0), cut(k1)))
+            .collect();
+        sh.wall_candidates = sh
+            .slots
+            .iter()
+            .map(|&(a, b)| (nl.wall_row_start[a] as usize, nl.wall_row_start[b] as usize))
+            .collect();
         sh.team_size = size;
     }
 
@@ -1228,66 +1224,29 @@ impl World {
         );
         self.last_wall_contacts = wall_contacts;
 
-        let mut tally = PairTally::default();
-        if team.size() == 1 {
-            for parity in 0..2 {
-                tally.add(self.pair_phase(team, parity));
-            }
-        } else {
-            tally = self.pair_phases_in_one_job(team);
-        }
+        let tally = self.pair_phases(team);
         self.last_pair_contacts = tally.contacts;
         self.worst_pair_overlap = tally.worst;
         self.times.pairs += t1.elapsed();
     }
 
-    /// Sphere–sphere contacts of the even (`parity` 0) or odd blocks, summed straight into the slot loads.
-    fn pair_phase(&mut self, team: &Team, parity: usize) -> PairTally {
-        let dt = self.config.dt_s;
-        let model = self.config.model;
-        let n_mat = self.table.len();
-        let dense = &self.dense;
-        let (kin, balls, one_kind) = (&self.kin, &self.balls, self.one_pair_kind);
-        let nl = &mut self.neighbors;
-        let phase = &self.shares.phases[parity];
-        let pairs = &nl.pairs;
-        let constants = &self.pair_constants;
-        let blocks: Vec<PairBlock<'_>> = split_history(&mut nl.history, &phase.pairs)
-            .into_iter()
-            .zip(split_ranges(&mut self.load, &phase.loads))
-            .zip(split_or_empty(&mut self.roll_load, &phase.loads))
-            .zip(phase.pairs.iter().zip(&phase.loads))
-            .map(
-                |(((history, load), roll), (&(p0, p1), &(l0, _)))| PairBlock {
-                    first_pair: p0,
-                    pairs: &pairs[p0..p1],
-                    constants: &constants[p0..p1],
-                    history,
-                    load_base: l0,
-                    load: BlockLoads {
-                        own: LoadRows { sums: load, roll },
-                        next: LoadRows::default(),
-                    },
-                },
-            )
-            .collect();
-        // Measured 2026-12-15 with fixed shares weighed by contacts (a throwaway build timing each
-        // worker, default bench, two threads): 3.55 s against 2.43 s of work in the even phase, 3.18 s
-        // against 3.03 s in the odd. Blocks write disjoint loads, and the tallies combine in any order
-        // to the same result, so taking them as they come changes no bit.
-        let tallies =
-            team.fold_from_both_ends(blocks, &phase.workers, |t: &mut PairTally, block| {
-                t.add(pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt).into());
-            });
-        PairTally::total(tallies)
-    }
-
-    /// Both pair phases in one team job: every worker takes its even blocks, then its odd ones, and an
-    /// odd block waits until its two even neighbours are done, so each slot's load takes its sums in the
-    /// order the two phases give them, the same bits, without the barrier between the phases. Each
-    /// block locks its own loads and the next block's (in that order; with the waits, no two blocks
-    /// ever contend for a lock).
-    fn pair_phases_in_one_job(&mut self, team: &Team) -> PairTally {
+    /// The sphere–sphere contacts of every block in one team job, summed straight into the slot loads.
+    /// Worker w takes the blocks of its share (`Shares::pair_blocks`): its even blocks upwards, then its
+    /// odd ones downwards. An odd block waits until its two even neighbours are done, so each slot's load
+    /// takes its sums in the same order whoever runs which block (even blocks' first), the same bits, with
+    /// no barrier between the even and the odd blocks. Each block locks its own loads and the next
+    /// block's (in that order; with the waits, no two blocks ever contend for a lock).
+    ///
+    /// Why fixed shares and that order: on a VM whose two vCPUs sit in different core complexes, a cache
+    /// line passed between them costs about 230 ns (a ping-pong test measured 400–490 ns per round trip
+    /// there, 108 ns when they share one). Blocks claimed from both ends as they come met at a different
+    /// slot in each wave and each step, and neither meeting point matched the gather's share, so about
+    /// three layers of spheres changed cores every step. With one fixed boundary per worker pair for the
+    /// pairs and the gather, one layer does. Within a share, the even blocks upwards end next to the
+    /// upper boundary and the odd ones downwards start there: the block an odd block at a boundary waits
+    /// for is its neighbour's first even block, or the last one of a worker that has by then finished its
+    /// even blocks.
+    fn pair_phases(&mut self, team: &Team) -> PairTally {
         let dt = self.config.dt_s;
         let model = self.config.model;
         let n_mat = self.table.len();
@@ -1295,74 +1254,92 @@ impl World {
         let (kin, balls, one_kind) = (&self.kin, &self.balls, self.one_pair_kind);
         let nl = &mut self.neighbors;
         let sh = &self.shares;
-        let segments: Vec<std::sync::Mutex<LoadRows<'_>>> =
+        // Padded: each lock and flag on a cache line of its own, so that a worker taking its blocks
+        // never waits for a line the other core holds (neighbouring blocks belong to one worker but at
+        // the shares' boundaries).
+        let segments: Vec<CachePadded<Mutex<LoadRows<'_>>>> =
             split_ranges(&mut self.load, &sh.block_slots)
                 .into_iter()
                 .zip(split_or_empty(&mut self.roll_load, &sh.block_slots))
-                .map(|(sums, roll)| std::sync::Mutex::new(LoadRows { sums, roll }))
+                .map(|(sums, roll)| CachePadded::new(Mutex::new(LoadRows { sums, roll })))
                 .collect();
-        let done: Vec<AtomicBool> = sh
+        let done: Vec<CachePadded<AtomicBool>> = sh
             .block_slots
             .iter()
-            .map(|_| AtomicBool::new(false))
+            .map(|_| CachePadded::new(AtomicBool::new(false)))
             .collect();
-        let mut histories = split_history(&mut nl.history, &sh.block_pairs).into_iter();
         let pairs = &nl.pairs;
         let constants = &self.pair_constants;
-        let mut waves: [Vec<PairTask<'_>>; 2] = [Vec::new(), Vec::new()];
-        for (k, &(p0, p1)) in sh.block_pairs.iter().enumerate() {
-            let Some(history) = histories.next() else {
-                break;
-            };
-            waves[k % 2].push(PairTask {
-                block: k,
-                first_pair: p0,
-                pairs: &pairs[p0..p1],
-                constants: &constants[p0..p1],
-                history,
-                load_base: sh.block_slots[k].0,
-            });
-        }
-        let [even, odd] = waves;
-        let waves = vec![
-            (even, sh.phases[0].workers.clone()),
-            (odd, sh.phases[1].workers.clone()),
-        ];
+        let mut tasks: Vec<Option<PairTask<'_>>> = split_history(&mut nl.history, &sh.block_pairs)
+            .into_iter()
+            .zip(&sh.block_pairs)
+            .zip(&sh.block_slots)
+            .enumerate()
+            .map(|(k, ((history, &(p0, p1)), &(l0, _)))| {
+                Some(PairTask {
+                    block: k,
+                    first_pair: p0,
+                    pairs: &pairs[p0..p1],
+                    constants: &constants[p0..p1],
+                    history,
+                    load_base: l0,
+                })
+            })
+            .collect();
+        let parts: Vec<Vec<PairTask<'_>>> = sh
+            .pair_blocks
+            .iter()
+            .map(|&(k0, k1)| {
+                let first_even = k0 + k0 % 2;
+                let evens = (first_even..k1).step_by(2);
+                let odds = (k0 + 1 - k0 % 2..k1).step_by(2).rev();
+                evens
+                    .chain(odds)
+                    .filter_map(|k| tasks.get_mut(k).and_then(Option::take))
+                    .collect()
+            })
+            .collect();
         let lock = |k: usize| {
             segments
                 .get(k)
                 .map(|m| m.lock().unwrap_or_else(std::sync::PoisonError::into_inner))
         };
-        let tallies = team.fold_in_waves(waves, |t: &mut PairTally, task: PairTask<'_>| {
-            let k = task.block;
-            let is_done = |j: Option<usize>| {
-                j.and_then(|j| done.get(j))
-                    .is_none_or(|d| d.load(Ordering::Acquire))
-            };
-            if k % 2 == 1 && !team.wait_for(|| is_done(k.checked_sub(1)) && is_done(Some(k + 1))) {
-                return;
+        let tallies = team.map_parts(parts, |tasks| {
+            let mut tally = PairTally::default();
+            for task in tasks {
+                let k = task.block;
+                let is_done = |j: Option<usize>| {
+                    j.and_then(|j| done.get(j))
+                        .is_none_or(|d| d.load(Ordering::Acquire))
+                };
+                if k % 2 == 1
+                    && !team.wait_for(|| is_done(k.checked_sub(1)) && is_done(Some(k + 1)))
+                {
+                    break;
+                }
+                let (Some(mut own), mut next) = (lock(k), lock(k + 1)) else {
+                    break;
+                };
+                let block = PairBlock {
+                    first_pair: task.first_pair,
+                    pairs: task.pairs,
+                    constants: task.constants,
+                    history: task.history,
+                    load_base: task.load_base,
+                    load: BlockLoads {
+                        own: own.reborrow(),
+                        next: next
+                            .as_deref_mut()
+                            .map_or_else(LoadRows::default, LoadRows::reborrow),
+                    },
+                };
+                tally.add(pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt).into());
+                drop((own, next));
+                if let Some(d) = done.get(k) {
+                    d.store(true, Ordering::Release);
+                }
             }
-            let (Some(mut own), mut next) = (lock(k), lock(k + 1)) else {
-                return;
-            };
-            let block = PairBlock {
-                first_pair: task.first_pair,
-                pairs: task.pairs,
-                constants: task.constants,
-                history: task.history,
-                load_base: task.load_base,
-                load: BlockLoads {
-                    own: own.reborrow(),
-                    next: next
-                        .as_deref_mut()
-                        .map_or_else(LoadRows::default, LoadRows::reborrow),
-                },
-            };
-            t.add(pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt).into());
-            drop((own, next));
-            if let Some(d) = done.get(k) {
-                d.store(true, Ordering::Release);
-            }
+            tally
         });
         PairTally::total(tallies)
     }
