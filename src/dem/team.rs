@@ -18,6 +18,8 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use crossbeam_utils::CachePadded;
+
 /// How long a waiting thread spins before it starts yielding its core now and then.
 const YIELD_AFTER: Duration = Duration::from_micros(200);
 
@@ -27,13 +29,17 @@ pub const SPIN_BEFORE_SLEEP: Duration = Duration::from_millis(5);
 /// A published job: a borrowed closure whose lifetime is erased while workers may run it.
 type Job = dyn Fn(usize) + Sync;
 
+/// What the caller and the workers pass each other per job. The three fields written in every job
+/// (`epoch` by the caller, `job` locked by both, `pending` counted down by the workers) have a cache
+/// line each: on a VM whose vCPUs sit in different core complexes a line passed between them costs
+/// about 230 ns, and a worker spinning on `epoch` must not pull away the line the caller writes next.
 struct Shared {
     /// Bumped once per published job.
-    epoch: AtomicU64,
+    epoch: CachePadded<AtomicU64>,
     /// The current job; set before `epoch` is bumped, read by workers after they saw the bump.
-    job: Mutex<Option<&'static Job>>,
+    job: CachePadded<Mutex<Option<&'static Job>>>,
     /// Workers that have not finished the current job.
-    pending: AtomicUsize,
+    pending: CachePadded<AtomicUsize>,
     /// Workers sleeping on `wake`.
     sleepers: AtomicUsize,
     sleep_lock: Mutex<()>,
@@ -46,9 +52,9 @@ impl Shared {
     /// Nothing published, nobody sleeping.
     fn new() -> Arc<Self> {
         Arc::new(Self {
-            epoch: AtomicU64::new(0),
-            job: Mutex::new(None),
-            pending: AtomicUsize::new(0),
+            epoch: CachePadded::new(AtomicU64::new(0)),
+            job: CachePadded::new(Mutex::new(None)),
+            pending: CachePadded::new(AtomicUsize::new(0)),
             sleepers: AtomicUsize::new(0),
             sleep_lock: Mutex::new(()),
             wake: Condvar::new(),
@@ -165,8 +171,15 @@ impl Team {
     /// worker order.
     pub fn map_parts<T: Send, R: Send>(&self, parts: Vec<T>, f: impl Fn(T) -> R + Sync) -> Vec<R> {
         debug_assert_eq!(parts.len(), self.size);
-        let inbox: Vec<Mutex<Option<T>>> = parts.into_iter().map(|p| Mutex::new(Some(p))).collect();
-        let outbox: Vec<Mutex<Option<R>>> = inbox.iter().map(|_| Mutex::new(None)).collect();
+        // A line per worker's box, so that no worker waits for a line another one holds.
+        let inbox: Vec<CachePadded<Mutex<Option<T>>>> = parts
+            .into_iter()
+            .map(|p| CachePadded::new(Mutex::new(Some(p))))
+            .collect();
+        let outbox: Vec<CachePadded<Mutex<Option<R>>>> = inbox
+            .iter()
+            .map(|_| CachePadded::new(Mutex::new(None)))
+            .collect();
         self.run(|w| {
             let part = inbox.get(w).and_then(|m| {
                 m.lock()
@@ -185,7 +198,8 @@ impl Team {
         outbox
             .into_iter()
             .filter_map(|m| {
-                m.into_inner()
+                CachePadded::into_inner(m)
+                    .into_inner()
                     .unwrap_or_else(std::sync::PoisonError::into_inner)
             })
             .collect()
