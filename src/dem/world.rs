@@ -614,9 +614,12 @@ impl World {
                 .collect();
             balanced_ranges(n_blocks, size, |k| weights[k])
         };
-        // The gather's shares end where the pair shares do: a slot's record and loads then stay with
-        // one core from the gather to the pairs and back, but for the layer of slots that the pairs of
-        // a share's last block reach in the next share (see `pair_phases`).
+        // The gather's shares end where the pair shares do, so that a slot's record and loads stay with
+        // one core from the gather to the pairs and back, but for the first block of each share after
+        // the first: the pairs of the share before reach into it, so both cores read its records
+        // whoever writes them. The cut goes through its middle, which splits that cost between the two
+        // gathers (cut at its start, the later worker's gather took 11.5 ns per sphere-step against the
+        // caller's 8.8; in the middle 10.3 against 10.8; default bench, two threads, 2026-12-18).
         let cut = |k: usize| {
             if k == 0 || k >= n_blocks {
                 bound(k)
