@@ -216,8 +216,8 @@ struct Shares {
     slots: Vec<(usize, usize)>,
     /// The wall-candidate ranges of those slots.
     wall_candidates: Vec<(usize, usize)>,
-    /// Per worker, its range of neighbour-list blocks in the pair phases; with more than one worker the
-    /// gather's slot shares are these blocks' slots.
+    /// Per worker, its range of neighbour-list blocks in the pair job; `slots` is cut from these
+    /// (`World::refresh_shares`).
     pair_blocks: Vec<(usize, usize)>,
     /// Per block of the neighbour list: its pair range, and its own slot range (its first slot to the
     /// next block's).
@@ -1241,11 +1241,11 @@ impl World {
     /// block's (in that order; with the waits, no two blocks ever contend for a lock).
     ///
     /// Why fixed shares and that order: on a VM whose two vCPUs sit in different core complexes, a cache
-    /// line passed between them costs about 230 ns (a ping-pong test measured 400–490 ns per round trip
-    /// there, 108 ns when they share one). Blocks claimed from both ends as they come met at a different
+    /// line passed between them costs about 230 ns (a ping-pong test measured 400–510 ns per round trip
+    /// there, 78–115 ns when they share one). Blocks claimed from both ends as they come met at a different
     /// slot in each wave and each step, and neither meeting point matched the gather's share, so about
-    /// three layers of spheres changed cores every step. With one fixed boundary per worker pair for the
-    /// pairs and the gather, one layer does. Within a share, the even blocks upwards end next to the
+    /// three layers of spheres changed cores every step. With one fixed boundary between two neighbouring
+    /// workers, for the pairs and the gather, one layer does. Within a share, the even blocks upwards end next to the
     /// upper boundary and the odd ones downwards start there: the block an odd block at a boundary waits
     /// for is its neighbour's first even block, or the last one of a worker that has by then finished its
     /// even blocks.
@@ -1293,9 +1293,8 @@ impl World {
             .pair_blocks
             .iter()
             .map(|&(k0, k1)| {
-                let first_even = k0 + k0 % 2;
-                let evens = (first_even..k1).step_by(2);
-                let odds = (k0 + 1 - k0 % 2..k1).step_by(2).rev();
+                let evens = (k0..k1).filter(|k| k % 2 == 0);
+                let odds = (k0..k1).rev().filter(|k| k % 2 == 1);
                 evens
                     .chain(odds)
                     .filter_map(|k| tasks.get_mut(k).and_then(Option::take))
