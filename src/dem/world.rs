@@ -225,6 +225,46 @@ struct Shares {
     block_slots: Vec<(usize, usize)>,
 }
 
+/// The rows of a block that two workers write (see `World::pair_phases`), and whether the even one of
+/// its two writing blocks is done.
+struct Boundary<'a> {
+    rows: Mutex<LoadRows<'a>>,
+    even_done: AtomicBool,
+}
+
+impl<'a> Boundary<'a> {
+    fn new(rows: LoadRows<'a>) -> Self {
+        Self {
+            rows: Mutex::new(rows),
+            even_done: AtomicBool::new(false),
+        }
+    }
+
+    /// The rows; the waits of the pair job keep the two writers apart, so the lock is never contended.
+    fn lock(&self) -> std::sync::MutexGuard<'_, LoadRows<'a>> {
+        self.rows
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    fn done(&self) -> bool {
+        self.even_done.load(Ordering::Acquire)
+    }
+
+    fn set_done(&self) {
+        self.even_done.store(true, Ordering::Release);
+    }
+}
+
+/// One worker's part of the pair job: its blocks in the order it takes them, and the rows only its
+/// blocks write (blocks `first_own` to the end of its range).
+struct PairShare<'a> {
+    blocks: (usize, usize),
+    tasks: Vec<PairTask<'a>>,
+    first_own: usize,
+    own_rows: Vec<LoadRows<'a>>,
+}
+
 /// One block of a pair phase run in one job, before it has locked its loads.
 struct PairTask<'a> {
     block: usize,
@@ -1237,8 +1277,13 @@ impl World {
     /// Worker w takes the blocks of its share (`Shares::pair_blocks`): its even blocks upwards, then its
     /// odd ones downwards. An odd block waits until its two even neighbours are done, so each slot's load
     /// takes its sums in the same order whoever runs which block (even blocks' first), the same bits, with
-    /// no barrier between the even and the odd blocks. Each block locks its own loads and the next
-    /// block's (in that order; with the waits, no two blocks ever contend for a lock).
+    /// no barrier between the even and the odd blocks. A block writes its own slots' loads and the next
+    /// block's. Those of a share's own blocks are its part's, taken without locks; only the loads of
+    /// each later share's first block, which the share before writes too, sit behind a lock, on one padded
+    /// line per boundary with the flag its even writer sets (with the waits, the lock is never contended).
+    /// An odd block so waits only at a boundary: its neighbours within its share are even blocks, which
+    /// ran before it. Before, every block had a lock and a flag on lines of their own, made by the
+    /// caller each step, so the other worker took a miss for each of about twenty lines a step.
     ///
     /// Why fixed shares and that order: on a VM whose two vCPUs sit in different core complexes, a cache
     /// line passed between them costs about 230 ns (a ping-pong test measured 400–510 ns per round trip
@@ -1257,20 +1302,32 @@ impl World {
         let (kin, balls, one_kind) = (&self.kin, &self.balls, self.one_pair_kind);
         let nl = &mut self.neighbors;
         let sh = &self.shares;
-        // Padded: each lock and flag on a cache line of its own, so that a worker taking its blocks
-        // never waits for a line the other core holds (neighbouring blocks belong to one worker but at
-        // the shares' boundaries).
-        let segments: Vec<CachePadded<Mutex<LoadRows<'_>>>> =
-            split_ranges(&mut self.load, &sh.block_slots)
-                .into_iter()
-                .zip(split_or_empty(&mut self.roll_load, &sh.block_slots))
-                .map(|(sums, roll)| CachePadded::new(Mutex::new(LoadRows { sums, roll })))
-                .collect();
-        let done: Vec<CachePadded<AtomicBool>> = sh
-            .block_slots
-            .iter()
-            .map(|_| CachePadded::new(AtomicBool::new(false)))
+        let n_blocks = sh.block_slots.len();
+        let mut rows: Vec<Option<LoadRows<'_>>> = split_ranges(&mut self.load, &sh.block_slots)
+            .into_iter()
+            .zip(split_or_empty(&mut self.roll_load, &sh.block_slots))
+            .map(|(sums, roll)| Some(LoadRows { sums, roll }))
             .collect();
+        // The rows of the first block of every share but the first are written by two workers (the share
+        // before writes them from its last block): those, and the flag the even one of the two blocks
+        // sets when it is done, sit on one padded cache line per boundary. Every other block's rows
+        // belong to one worker's part, taken without a lock.
+        let mut boundaries: Vec<(usize, CachePadded<Boundary<'_>>)> = Vec::new();
+        for &(k0, k1) in &sh.pair_blocks {
+            if k0 > 0
+                && k0 < k1
+                && let Some(r) = rows.get_mut(k0).and_then(Option::take)
+            {
+                boundaries.push((k0, CachePadded::new(Boundary::new(r))));
+            }
+        }
+        let boundary = |k: usize| {
+            boundaries
+                .binary_search_by_key(&k, |b| b.0)
+                .ok()
+                .and_then(|i| boundaries.get(i))
+                .map(|b| &*b.1)
+        };
         let pairs = &nl.pairs;
         let constants = &self.pair_constants;
         let mut tasks: Vec<Option<PairTask<'_>>> = split_history(&mut nl.history, &sh.block_pairs)
@@ -1289,37 +1346,57 @@ impl World {
                 })
             })
             .collect();
-        let parts: Vec<Vec<PairTask<'_>>> = sh
+        let parts: Vec<PairShare<'_>> = sh
             .pair_blocks
             .iter()
             .map(|&(k0, k1)| {
                 let evens = (k0..k1).filter(|k| k % 2 == 0);
                 let odds = (k0..k1).rev().filter(|k| k % 2 == 1);
-                evens
-                    .chain(odds)
-                    .filter_map(|k| tasks.get_mut(k).and_then(Option::take))
-                    .collect()
+                let first_own = if k0 > 0 { k0 + 1 } else { k0 };
+                PairShare {
+                    blocks: (k0, k1),
+                    tasks: evens
+                        .chain(odds)
+                        .filter_map(|k| tasks.get_mut(k).and_then(Option::take))
+                        .collect(),
+                    first_own,
+                    own_rows: (first_own..k1)
+                        .filter_map(|k| rows.get_mut(k).and_then(Option::take))
+                        .collect(),
+                }
             })
             .collect();
-        let lock = |k: usize| {
-            segments
-                .get(k)
-                .map(|m| m.lock().unwrap_or_else(std::sync::PoisonError::into_inner))
-        };
-        let tallies = team.map_parts(parts, |tasks| {
+        let tallies = team.map_parts(parts, |mut share| {
             let mut tally = PairTally::default();
-            for task in tasks {
+            let (k0, k1) = share.blocks;
+            for task in share.tasks {
                 let k = task.block;
-                let is_done = |j: Option<usize>| {
-                    j.and_then(|j| done.get(j))
-                        .is_none_or(|d| d.load(Ordering::Acquire))
+                // The shared rows this block writes: its own (first block of a later share) and the next
+                // block's (last block of a share followed by another).
+                let lower = if k == k0 { boundary(k) } else { None };
+                let upper = if k + 1 == k1 && k1 < n_blocks {
+                    boundary(k1)
+                } else {
+                    None
                 };
-                if k % 2 == 1
-                    && !team.wait_for(|| is_done(k.checked_sub(1)) && is_done(Some(k + 1)))
-                {
+                let even = k % 2 == 0;
+                // An odd block waits for its even neighbours; those of its own share ran before it.
+                if !even && !team.wait_for(|| [lower, upper].iter().flatten().all(|b| b.done())) {
                     break;
                 }
-                let (Some(mut own), mut next) = (lock(k), lock(k + 1)) else {
+                let mut lower_rows = lower.map(Boundary::lock);
+                let mut upper_rows = upper.map(Boundary::lock);
+                let split = (k + 1)
+                    .saturating_sub(share.first_own)
+                    .min(share.own_rows.len());
+                let (before, after) = share.own_rows.split_at_mut(split);
+                let own = match lower_rows.as_deref_mut() {
+                    Some(r) => Some(r),
+                    None if k >= share.first_own => before.last_mut(),
+                    None => None,
+                };
+                let next = upper_rows.as_deref_mut().or(after.first_mut());
+                let Some(own) = own else {
                     break;
                 };
                 let block = PairBlock {
@@ -1330,15 +1407,15 @@ impl World {
                     load_base: task.load_base,
                     load: BlockLoads {
                         own: own.reborrow(),
-                        next: next
-                            .as_deref_mut()
-                            .map_or_else(LoadRows::default, LoadRows::reborrow),
+                        next: next.map_or_else(LoadRows::default, LoadRows::reborrow),
                     },
                 };
                 tally.add(pair_block(block, kin, balls, dense, n_mat, one_kind, &model, dt).into());
-                drop((own, next));
-                if let Some(d) = done.get(k) {
-                    d.store(true, Ordering::Release);
+                drop((lower_rows, upper_rows));
+                if even {
+                    for b in [lower, upper].into_iter().flatten() {
+                        b.set_done();
+                    }
                 }
             }
             tally
