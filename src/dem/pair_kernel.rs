@@ -56,8 +56,8 @@ impl LoadRows<'_> {
 }
 
 /// The loads a block's pairs write, from its first slot on, in two runs that follow each other in slot
-/// order: the block's own slots and the next block's (empty for the last block), as the pair job locks
-/// them (`World::pair_phases`). A pair's first slot is always the block's own.
+/// order: the block's own slots and the next block's (empty for the last block), as the pair job hands
+/// them out (`World::pair_phases`). A pair's first slot is always the block's own.
 pub(crate) struct BlockLoads<'a> {
     /// Loads from the block's first slot on.
     pub(crate) own: LoadRows<'a>,

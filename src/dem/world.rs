@@ -8,9 +8,9 @@
 //! 3. per slot (spatial order): the sphere states gathered into one compact array and the rebuild
 //!    check (a sphere moved more than skin/2); then per share, the sphere–wall contacts of its wall
 //!    candidates, four at a time, which start the slots' loads (`wall_stage.rs`);
-//! 4. sphere–sphere contacts block by block, even blocks before their odd neighbours (neighbor.rs; with
-//!    two threads or more, both in one team job, an odd block waiting for its two even neighbours),
-//!    each contact added to both slots' loads;
+//! 4. sphere–sphere contacts block by block, even blocks before their odd neighbours (neighbor.rs), in
+//!    one team job over fixed block shares, an odd block at a share boundary waiting for its even
+//!    neighbour in the other share; each contact added to both slots' loads;
 //! 5. per body: loads summed over its spheres in sphere order (rolling torques given as sizes times the
 //!    body's ω̂), gravity, the optional rolling limiter, the second half kick.
 //!
@@ -256,16 +256,27 @@ impl<'a> Boundary<'a> {
     }
 }
 
-/// One worker's part of the pair job: its blocks in the order it takes them, and the rows only its
-/// blocks write (blocks `first_own` to the end of its range).
-struct PairShare<'a> {
+/// One worker's part of the pair job: its blocks `k0..k1` in the order it takes them, the rows only
+/// its blocks write (those of blocks `k0 + 1..k1`, and of block 0 for the first share), and the shared
+/// rows of its first block (`lower`, for every share but the first) and of the block after its last
+/// (`upper`, for every share but the last).
+struct PairShare<'a, 'b> {
     blocks: (usize, usize),
     tasks: Vec<PairTask<'a>>,
-    first_own: usize,
     own_rows: Vec<LoadRows<'a>>,
+    lower: Option<&'b Boundary<'a>>,
+    upper: Option<&'b Boundary<'a>>,
 }
 
-/// One block of a pair phase run in one job, before it has locked its loads.
+impl PairShare<'_, '_> {
+    /// The block whose rows are `own_rows[0]`.
+    fn first_own(&self) -> usize {
+        let (k0, _) = self.blocks;
+        if self.lower.is_some() { k0 + 1 } else { k0 }
+    }
+}
+
+/// One block of the pair job, before its loads are handed to it.
 struct PairTask<'a> {
     block: usize,
     first_pair: usize,
@@ -1282,8 +1293,7 @@ impl World {
     /// each later share's first block, which the share before writes too, sit behind a lock, on one padded
     /// line per boundary with the flag its even writer sets (with the waits, the lock is never contended).
     /// An odd block so waits only at a boundary: its neighbours within its share are even blocks, which
-    /// ran before it. Before, every block had a lock and a flag on lines of their own, made by the
-    /// caller each step, so the other worker took a miss for each of about twenty lines a step.
+    /// ran before it, and a team of one takes no lock and no wait.
     ///
     /// Why fixed shares and that order: on a VM whose two vCPUs sit in different core complexes, a cache
     /// line passed between them costs about 230 ns (a ping-pong test measured 400–510 ns per round trip
@@ -1302,7 +1312,6 @@ impl World {
         let (kin, balls, one_kind) = (&self.kin, &self.balls, self.one_pair_kind);
         let nl = &mut self.neighbors;
         let sh = &self.shares;
-        let n_blocks = sh.block_slots.len();
         let mut rows: Vec<Option<LoadRows<'_>>> = split_ranges(&mut self.load, &sh.block_slots)
             .into_iter()
             .zip(split_or_empty(&mut self.roll_load, &sh.block_slots))
@@ -1321,13 +1330,7 @@ impl World {
                 boundaries.push((k0, CachePadded::new(Boundary::new(r))));
             }
         }
-        let boundary = |k: usize| {
-            boundaries
-                .binary_search_by_key(&k, |b| b.0)
-                .ok()
-                .and_then(|i| boundaries.get(i))
-                .map(|b| &*b.1)
-        };
+        let boundary = |k: usize| boundaries.iter().find(|b| b.0 == k).map(|b| &*b.1);
         let pairs = &nl.pairs;
         let constants = &self.pair_constants;
         let mut tasks: Vec<Option<PairTask<'_>>> = split_history(&mut nl.history, &sh.block_pairs)
@@ -1346,39 +1349,38 @@ impl World {
                 })
             })
             .collect();
-        let parts: Vec<PairShare<'_>> = sh
+        let parts: Vec<PairShare<'_, '_>> = sh
             .pair_blocks
             .iter()
             .map(|&(k0, k1)| {
                 let evens = (k0..k1).filter(|k| k % 2 == 0);
                 let odds = (k0..k1).rev().filter(|k| k % 2 == 1);
-                let first_own = if k0 > 0 { k0 + 1 } else { k0 };
-                PairShare {
+                let mut share = PairShare {
                     blocks: (k0, k1),
                     tasks: evens
                         .chain(odds)
                         .filter_map(|k| tasks.get_mut(k).and_then(Option::take))
                         .collect(),
-                    first_own,
-                    own_rows: (first_own..k1)
-                        .filter_map(|k| rows.get_mut(k).and_then(Option::take))
-                        .collect(),
-                }
+                    own_rows: Vec::new(),
+                    lower: (k0 < k1).then(|| boundary(k0)).flatten(),
+                    upper: (k0 < k1).then(|| boundary(k1)).flatten(),
+                };
+                share.own_rows = (share.first_own()..k1)
+                    .filter_map(|k| rows.get_mut(k).and_then(Option::take))
+                    .collect();
+                share
             })
             .collect();
         let tallies = team.map_parts(parts, |mut share| {
             let mut tally = PairTally::default();
             let (k0, k1) = share.blocks;
+            let first_own = share.first_own();
             for task in share.tasks {
                 let k = task.block;
                 // The shared rows this block writes: its own (first block of a later share) and the next
                 // block's (last block of a share followed by another).
-                let lower = if k == k0 { boundary(k) } else { None };
-                let upper = if k + 1 == k1 && k1 < n_blocks {
-                    boundary(k1)
-                } else {
-                    None
-                };
+                let lower = share.lower.filter(|_| k == k0);
+                let upper = share.upper.filter(|_| k + 1 == k1);
                 let even = k % 2 == 0;
                 // An odd block waits for its even neighbours; those of its own share ran before it.
                 if !even && !team.wait_for(|| [lower, upper].iter().flatten().all(|b| b.done())) {
@@ -1386,13 +1388,11 @@ impl World {
                 }
                 let mut lower_rows = lower.map(Boundary::lock);
                 let mut upper_rows = upper.map(Boundary::lock);
-                let split = (k + 1)
-                    .saturating_sub(share.first_own)
-                    .min(share.own_rows.len());
+                let split = (k + 1).saturating_sub(first_own).min(share.own_rows.len());
                 let (before, after) = share.own_rows.split_at_mut(split);
                 let own = match lower_rows.as_deref_mut() {
                     Some(r) => Some(r),
-                    None if k >= share.first_own => before.last_mut(),
+                    None if k >= first_own => before.last_mut(),
                     None => None,
                 };
                 let next = upper_rows.as_deref_mut().or(after.first_mut());
