@@ -419,6 +419,50 @@ fn kill_plane_in_the_fused_pass_gives_the_same_bits() {
     assert_eq!(state_hash(&fused), state_hash(&separate));
 }
 
+/// The boundaries between the workers' shares move with the workers' busy times (`balance.rs`); nothing
+/// computed may depend on where they are. Shares moved by hand, before the first step and again twice
+/// while running (each time the next layout's shares), for clumps and for the fused lone spheres, on
+/// two and three threads, give the bits of one thread. A pair job whose block boundary moved without
+/// its waits (a block summed before its even neighbour) or a gather cut that left a slot to no worker
+/// or to two fails it.
+#[test]
+fn shares_moved_by_hand_give_the_same_bits() {
+    const STEPS: u64 = 1200;
+    for clumps in [true, false] {
+        let reference = run_scene(1, clumps, true, 7, STEPS).0;
+        for (threads, blocks, slots) in [(2, 1, 40), (2, -1, -75), (3, 1, -30)] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let moved = pool.install(|| {
+                let mut w = scene(true, clumps, true);
+                w.shift_shares(blocks, slots);
+                let mut shifts = Vec::new();
+                while w.steps < STEPS {
+                    if w.steps == 400 || w.steps == 800 {
+                        w.shift_shares(-2 * blocks, -2 * slots);
+                    }
+                    w.run_steps(7.min(STEPS - w.steps));
+                    shifts.push(w.share_shifts());
+                }
+                assert!(
+                    shifts
+                        .iter()
+                        .any(|(b, s)| b.iter().chain(s).any(|&x| x != 0)),
+                    "no share ever moved: nothing tested"
+                );
+                w
+            });
+            assert_eq!(
+                state_hash(&moved),
+                state_hash(&reference),
+                "clumps {clumps}, {threads} threads, shares moved by {blocks} blocks, {slots} slots"
+            );
+        }
+    }
+}
+
 /// Models that give rolling torque vectors keep them in rows apart from the slot loads, which the pair
 /// phases (in one job with two threads or more), the wall stage and both body paths write and read:
 /// the same bits with 1, 2 and 3 threads, fused or separate, for lone spheres and for clumps.

@@ -26,6 +26,10 @@ pub struct BenchArgs {
     /// Seed of the random insertion.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Keep the worker threads' shares where the work weights put them instead of balancing them by
+    /// their measured busy times (for comparisons; the results are the same).
+    #[arg(long)]
+    fixed_shares: bool,
     /// Print one JSON document on stdout.
     #[arg(long)]
     json: bool,
@@ -39,6 +43,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<i32> {
         steps: a.steps,
         skin_m: a.skin_m,
         seed: a.seed,
+        fixed_shares: a.fixed_shares,
         ..BenchSetup::default()
     };
     let threads = a.threads;

@@ -2,6 +2,7 @@
 //! walls, a Verlet-list neighbour search and a deterministic parallel step.
 #![doc = include_str!("README.md")]
 
+mod balance;
 pub mod bodies;
 mod body_load;
 pub mod clump;

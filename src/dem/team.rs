@@ -1,4 +1,4 @@
-//! A fixed team of worker threads that run one closure per step phase, with static work shares.
+//! A fixed team of worker threads that run one closure per step phase, on work shares the caller sets.
 //!
 //! Why not rayon for the step: on the 2-core VMs this runs on, a rayon worker that finds no work for about
 //! 10 µs goes to sleep, and waking it costs up to 90 µs (measured with `rayon::broadcast` after an idle
@@ -8,8 +8,9 @@
 //! variable, so back-to-back phases cost about a microsecond each. Worker `w` always gets share `w`, which
 //! also keeps each thread's data in its own core's cache from phase to phase.
 //!
-//! The caller takes part as worker 0. Shares are fixed by the caller, never by timing, so results do not
-//! depend on the number of workers (the step's determinism rule).
+//! The caller takes part as worker 0. The caller sets the shares, and no result depends on them (the
+//! step's determinism rule: the same bits with any number of workers), so the world may move them
+//! between steps to follow the workers' busy times (`balance.rs`); within a job they are fixed.
 
 use std::fmt;
 use std::panic::{AssertUnwindSafe, catch_unwind};

@@ -1,6 +1,7 @@
 //! The simulated world and its step pipeline.
 //!
-//! One step (velocity Verlet), each phase run by the world's thread team (see `team.rs`) on fixed shares:
+//! One step (velocity Verlet), each phase run by the world's thread team (see `team.rs`) on shares fixed
+//! within the step (between steps the balance moves them towards equal busy times, `balance.rs`):
 //! 1. the walls' prescribed motion; per body: half kick of v and L, drift of x, rotation of q, sphere
 //!    elements placed;
 //! 2. removal below the kill plane; a neighbour-list rebuild when walls were added or moved more than
@@ -31,6 +32,7 @@ use crossbeam_utils::CachePadded;
 use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
+use crate::dem::balance::{Balance, MAX_SHIFT_OF_SHARE};
 use crate::dem::bodies::{Bodies, BodySpec, Spheres, push_body};
 use crate::dem::body_load::{BodyForcing, BodyState, LoadSums, half_kick};
 use crate::dem::contact::lanes::Row;
@@ -83,9 +85,17 @@ pub struct WorldConfig {
     /// ([`World::integrate_and_gather`]; the same bits either way, `tests/determinism.rs`).
     #[serde(default = "fused_by_default")]
     pub fuse_lone_sphere_phases: bool,
+    /// Move the boundaries between the worker threads' shares towards equal busy times every 128 steps
+    /// (`balance.rs`); results do not depend on the shares.
+    #[serde(default = "balance_by_default")]
+    pub balance_shares: bool,
 }
 
 fn fused_by_default() -> bool {
+    true
+}
+
+fn balance_by_default() -> bool {
     true
 }
 
@@ -107,6 +117,7 @@ impl Default for WorldConfig {
             parallel_min_spheres: default_large_world_spheres(),
             spatial_order_min_spheres: default_large_world_spheres(),
             fuse_lone_sphere_phases: fused_by_default(),
+            balance_shares: balance_by_default(),
         }
     }
 }
@@ -216,9 +227,16 @@ struct Shares {
     slots: Vec<(usize, usize)>,
     /// The wall-candidate ranges of those slots.
     wall_candidates: Vec<(usize, usize)>,
-    /// Per worker, its range of neighbour-list blocks in the pair job; `slots` is cut from these
-    /// (`World::refresh_shares`).
+    /// Per worker, its range of neighbour-list blocks in the pair job: `base_pair_blocks` with the
+    /// balance's block shifts (`World::cut_shares`).
     pair_blocks: Vec<(usize, usize)>,
+    /// The block ranges the work weights give (`World::refresh_shares`).
+    base_pair_blocks: Vec<(usize, usize)>,
+    /// Per boundary between two workers, the slot where the weights put the gather's cut: in the
+    /// middle of the block the later worker's pair share starts with.
+    base_slot_cuts: Vec<usize>,
+    /// Per block, its weight in the pair job (1 + pairs + 9 × pairs touching at the last refresh).
+    block_weights: Vec<u64>,
     /// Per block of the neighbour list: its pair range, and its own slot range (its first slot to the
     /// next block's).
     block_pairs: Vec<(usize, usize)>,
@@ -356,6 +374,8 @@ pub struct World {
     /// refresh: radii and body masses are fixed at creation).
     pair_constants: Vec<PairConstants>,
     shares: Shares,
+    /// Where the shares' boundaries have moved to follow the workers' busy times (`balance.rs`).
+    balance: Balance,
     team: Option<Arc<Team>>,
     dirty: bool,
 }
@@ -443,6 +463,7 @@ impl World {
             one_pair_kind: None,
             pair_constants: Vec::new(),
             shares: Shares::default(),
+            balance: Balance::default(),
             team: None,
             dirty: true,
         }
@@ -655,15 +676,18 @@ impl World {
             })
             .collect();
         sh.block_slots = (0..n_blocks).map(|k| (bound(k), bound(k + 1))).collect();
-        sh.pair_blocks = if size == 1 {
-            vec![(0, n_blocks)]
+        sh.block_weights = if size == 1 {
+            Vec::new()
         } else {
-            let weights: Vec<u64> = sh
-                .block_pairs
+            sh.block_pairs
                 .iter()
                 .map(|&(p0, p1)| 1 + (p1 - p0) as u64 + TOUCHING_PAIR_WEIGHT * touching(p0, p1))
-                .collect();
-            balanced_ranges(n_blocks, size, |k| weights[k])
+                .collect()
+        };
+        sh.base_pair_blocks = if size == 1 {
+            vec![(0, n_blocks)]
+        } else {
+            balanced_ranges(n_blocks, size, |k| sh.block_weights[k])
         };
         // The gather's shares end where the pair shares do, so that a slot's record and loads stay with
         // one core from the gather to the pairs and back, but for the first block of each share after
@@ -678,17 +702,100 @@ impl World {
                 (bound(k) + bound(k + 1)) / 2
             }
         };
-        sh.slots = sh
-            .pair_blocks
+        sh.base_slot_cuts = sh.base_pair_blocks[1..]
             .iter()
-            .map(|&(k0, k1)| (cut(k0), cut(k1)))
+            .map(|&(k0, _)| cut(k0))
             .collect();
+        sh.team_size = size;
+        self.balance.keep_size(size);
+        self.cut_shares();
+    }
+
+    /// The pair job's block ranges and the gather's slot ranges: where the weights put their boundaries
+    /// (`refresh_shares`), moved by the balance's shifts (`balance.rs`). A boundary is kept in order and
+    /// inside the world, moves by at most [`MAX_SHIFT_OF_SHARE`] of the average share, and a pair share
+    /// keeps a block when there are blocks enough; the balance is left with the shifts that were applied.
+    fn cut_shares(&mut self) {
+        let sh = &mut self.shares;
+        let nl = &self.neighbors;
+        let bal = &mut self.balance;
+        let size = sh.base_pair_blocks.len();
+        let n_blocks = sh.block_slots.len();
+        let m = nl.slots();
+        let mut block_ends = Vec::with_capacity(size);
+        let mut slot_ends = Vec::with_capacity(size);
+        let (mut block_lo, mut slot_lo) = (0, 0);
+        let most = |n: usize| (MAX_SHIFT_OF_SHARE * n as f64 / size.max(1) as f64) as isize;
+        let (most_blocks, most_slots) = (most(n_blocks).max(1), most(m));
+        for b in 0..size.saturating_sub(1) {
+            let base = sh.base_pair_blocks[b].1;
+            let end = match bal.block_shift.get_mut(b) {
+                Some(shift) if n_blocks >= size => {
+                    let (lo, hi) = (block_lo + 1, n_blocks - (size - 1 - b));
+                    let shift_now = (*shift).clamp(-most_blocks, most_blocks);
+                    let end = base.saturating_add_signed(-shift_now).clamp(lo, hi);
+                    *shift = base as isize - end as isize;
+                    end
+                }
+                _ => base,
+            };
+            block_ends.push(end);
+            block_lo = end;
+            let base = sh.base_slot_cuts[b];
+            let cut = match bal.slot_shift.get_mut(b) {
+                Some(shift) => {
+                    let shift_now = (*shift).clamp(-most_slots, most_slots);
+                    let cut = base.saturating_add_signed(-shift_now).clamp(slot_lo, m);
+                    *shift = base as isize - cut as isize;
+                    cut
+                }
+                None => base,
+            };
+            slot_ends.push(cut);
+            slot_lo = cut;
+        }
+        block_ends.push(n_blocks);
+        slot_ends.push(m);
+        let ranges = |ends: &[usize]| -> Vec<(usize, usize)> {
+            ends.iter()
+                .scan(0, |lo, &end| Some((std::mem::replace(lo, end), end)))
+                .collect()
+        };
+        sh.pair_blocks = ranges(&block_ends);
+        sh.slots = ranges(&slot_ends);
         sh.wall_candidates = sh
             .slots
             .iter()
             .map(|&(a, b)| (nl.wall_row_start[a] as usize, nl.wall_row_start[b] as usize))
             .collect();
-        sh.team_size = size;
+    }
+
+    /// Per boundary between two workers' shares, how far the balance has moved it from where the work
+    /// weights put it: (neighbour-list blocks of the pair job, slots of the gather), from the lower
+    /// worker to the upper.
+    pub fn share_shifts(&self) -> (Vec<isize>, Vec<isize>) {
+        (
+            self.balance.block_shift.clone(),
+            self.balance.slot_shift.clone(),
+        )
+    }
+
+    /// Moves every boundary between two workers' shares by `blocks` neighbour-list blocks of the pair
+    /// job and `slots` slots of the gather, from the lower worker to the upper (negative: the other way),
+    /// as the balance does by the clock (`balance.rs`). Nothing computed depends on the shares; this is
+    /// for tests and experiments that show it. The balance goes on moving them when it is on
+    /// ([`WorldConfig::balance_shares`]).
+    pub fn shift_shares(&mut self, blocks: isize, slots: isize) {
+        self.balance.keep_size(self.wanted_team_size());
+        for s in &mut self.balance.block_shift {
+            *s += blocks;
+        }
+        for s in &mut self.balance.slot_shift {
+            *s += slots;
+        }
+        if self.shares.team_size == self.wanted_team_size() {
+            self.cut_shares();
+        }
     }
 
     /// Advances the world by one time step.
@@ -780,6 +887,13 @@ impl World {
         // compute_contacts ends on the final layout (it rebuilds when the gather asks), which is
         // what lets the next step take this one's kick.
         debug_assert!(!self.dirty);
+        if self.timed(&team)
+            && self
+                .balance
+                .end_step(&self.shares.block_weights, &self.shares.pair_blocks)
+        {
+            self.cut_shares();
+        }
         let stopped = defer && stop(self);
         let deferred = defer && !stopped;
         if !deferred {
@@ -1042,6 +1156,7 @@ impl World {
     fn gather_and_walls(&mut self, team: &Team) -> (usize, bool) {
         self.sync_lone_spheres();
         self.refresh_shares(team.size());
+        let timed = self.timed(team);
         let bodies = &self.bodies;
         let omega_unit = &self.omega_unit;
         let spheres = &self.spheres;
@@ -1061,6 +1176,7 @@ impl World {
             .map(|(((((k, g), l), r), h), (&(a0, _), &(c0, _)))| (a0, c0, k, g, (l, r), h))
             .collect();
         let results = team.map_parts(parts, |(a0, c0, kin, balls, (load, roll), mut next)| {
+            let start = timed.then(Instant::now);
             let mut moved = false;
             // Cut to the share's length up front, as in `integrate_and_gather`: no bounds checks on
             // the slot-indexed arrays in the loop.
@@ -1098,11 +1214,9 @@ impl World {
             }
             let loads = LoadRows { sums: load, roll };
             let contacts = stage.share_loads(a0, kin, (&mut next, c0), loads);
-            (contacts, moved)
+            (contacts, moved, start.map(|t| t.elapsed()))
         });
-        results
-            .iter()
-            .fold((0, false), |(c, m), &(rc, rm)| (c + rc, m || rm))
+        self.tally_slot_shares(&results)
     }
 
     /// Worlds of lone spheres in slot order ([`World::lone_spheres_in_slot_order`]): the body phase and
@@ -1112,6 +1226,7 @@ impl World {
     /// (`tests/determinism.rs`). Returns the wall contact count and whether a rebuild is due.
     fn integrate_and_gather(&mut self, team: &Team, dt: f64, pending_kick: bool) -> (usize, bool) {
         self.refresh_shares(team.size());
+        let timed = self.timed(team);
         let h = 0.5 * dt;
         let forcing = self.forcing();
         let nl = &self.neighbors;
@@ -1164,6 +1279,7 @@ impl World {
         let (mass_kg, pos, vel) = (&*mass_kg, &*pos, &*vel);
         let behind = self.lone_behind > 0;
         let results = team.map_parts(parts, |(a0, c0, l, kin, balls, (load, roll), mut next)| {
+            let start = timed.then(Instant::now);
             let mut moved = false;
             // Every array cut to this share's length up front, so that the loop needs no bounds
             // checks (each was a compare with a length spilled to the stack).
@@ -1239,14 +1355,30 @@ impl World {
             roll.fill(Row::default());
             let loads = LoadRows { sums: load, roll };
             let contacts = stage.share_loads(a0, kin, (&mut next, c0), loads);
-            (contacts, moved)
+            (contacts, moved, start.map(|t| t.elapsed()))
         });
         // The body and sphere arrays' copies of x, v, ω and ω̂ are left to `sync_lone_spheres` (six
         // stores of 24 bytes per sphere and step less while nothing reads them).
         self.lone_behind = self.neighbors.slots();
+        self.tally_slot_shares(&results)
+    }
+
+    /// Whether this step's jobs time their shares for the balance (`balance.rs`).
+    fn timed(&self, team: &Team) -> bool {
+        team.size() > 1 && self.config.balance_shares
+    }
+
+    /// The gather's results per worker (wall contacts, rebuild due, busy time when timed): their busy
+    /// times go to the balance; returns the contacts and whether any found a rebuild due.
+    fn tally_slot_shares(&mut self, results: &[(usize, bool, Option<Duration>)]) -> (usize, bool) {
+        for (w, (&(_, _, busy), &(a, b))) in results.iter().zip(&self.shares.slots).enumerate() {
+            if let Some(busy) = busy {
+                self.balance.slots.add(w, busy, (b - a) as u64);
+            }
+        }
         results
             .iter()
-            .fold((0, false), |(c, m), &(rc, rm)| (c + rc, m || rm))
+            .fold((0, false), |(c, m), &(rc, rm, _)| (c + rc, m || rm))
     }
 
     /// Gathers (unless `gathered` already holds the wall contact count of a gather on the final layout),
@@ -1305,6 +1437,7 @@ impl World {
     /// for is its neighbour's first even block, or the last one of a worker that has by then finished its
     /// even blocks.
     fn pair_phases(&mut self, team: &Team) -> PairTally {
+        let timed = self.timed(team);
         let dt = self.config.dt_s;
         let model = self.config.model;
         let n_mat = self.table.len();
@@ -1372,6 +1505,8 @@ impl World {
             })
             .collect();
         let tallies = team.map_parts(parts, |mut share| {
+            let start = timed.then(Instant::now);
+            let mut waited = Duration::ZERO;
             let mut tally = PairTally::default();
             let (k0, k1) = share.blocks;
             let first_own = share.first_own();
@@ -1383,8 +1518,14 @@ impl World {
                 let upper = share.upper.filter(|_| k + 1 == k1);
                 let even = k % 2 == 0;
                 // An odd block waits for its even neighbours; those of its own share ran before it.
-                if !even && !team.wait_for(|| [lower, upper].iter().flatten().all(|b| b.done())) {
-                    break;
+                // Only at a share boundary, and the balance counts the wait as idle, not busy.
+                if !even && (lower.is_some() || upper.is_some()) {
+                    let t = timed.then(Instant::now);
+                    let ready = team.wait_for(|| [lower, upper].iter().flatten().all(|b| b.done()));
+                    waited += t.map_or(Duration::ZERO, |t| t.elapsed());
+                    if !ready {
+                        break;
+                    }
                 }
                 let mut lower_rows = lower.map(Boundary::lock);
                 let mut upper_rows = upper.map(Boundary::lock);
@@ -1418,9 +1559,16 @@ impl World {
                     }
                 }
             }
-            tally
+            (tally, start.map(|t| t.elapsed().saturating_sub(waited)))
         });
-        PairTally::total(tallies)
+        let sh = &self.shares;
+        for (w, (&(_, busy), &(k0, k1))) in tallies.iter().zip(&sh.pair_blocks).enumerate() {
+            if let Some(busy) = busy {
+                let weight = sh.block_weights.get(k0..k1).map_or(0, |ws| ws.iter().sum());
+                self.balance.pairs.add(w, busy, weight);
+            }
+        }
+        PairTally::total(tallies.into_iter().map(|(t, _)| t))
     }
 
     /// Sums contact loads onto bodies in a fixed order, adds gravity and applied forces, applies the
@@ -1576,7 +1724,7 @@ impl PairTally {
     }
 
     /// The workers' tallies combined (in any order: the same result).
-    fn total(tallies: Vec<PairTally>) -> PairTally {
+    fn total(tallies: impl IntoIterator<Item = PairTally>) -> PairTally {
         tallies
             .into_iter()
             .fold(PairTally::default(), |mut sum, t| {

@@ -47,6 +47,9 @@ pub struct BenchSetup {
     pub skin_m: f64,
     /// Seed of the random insertion.
     pub seed: u64,
+    /// Keep the worker threads' shares where the work weights put them
+    /// ([`WorldConfig::balance_shares`] off), for comparisons.
+    pub fixed_shares: bool,
 }
 
 impl Default for BenchSetup {
@@ -58,6 +61,7 @@ impl Default for BenchSetup {
             warmup_steps: 200,
             skin_m: 1e-3,
             seed: 1,
+            fixed_shares: false,
         }
     }
 }
@@ -98,6 +102,18 @@ pub struct BenchResult {
     pub timed_wall_s: f64,
     /// Per-phase cost of the timed steps, ns per sphere-step.
     pub phases_ns_per_sphere_step: PerPhase,
+    /// At the end, per boundary between two workers' shares, how far the balance moved it (pair job
+    /// blocks, gather slots; `World::share_shifts`).
+    pub share_shifts: ShareShifts,
+}
+
+/// How far the boundaries between the workers' shares moved ([`World::share_shifts`]).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ShareShifts {
+    /// Neighbour-list blocks of the pair job, per boundary, from the lower worker to the upper.
+    pub blocks: Vec<isize>,
+    /// Slots of the gather (the fused pass), per boundary.
+    pub slots: Vec<isize>,
 }
 
 /// Builds the bed with spheres at random non-overlapping places (not settled).
@@ -129,6 +145,7 @@ pub fn build_bed(setup: &BenchSetup) -> Result<World, DemError> {
     let config = WorldConfig {
         dt_s: BED_DT_S,
         skin_m: setup.skin_m,
+        balance_shares: !setup.fixed_shares,
         ..Default::default()
     };
     let mut world = World::new(table, config);
@@ -239,5 +256,9 @@ pub fn run_bench(setup: &BenchSetup, threads: usize) -> Result<BenchResult, DemE
         settle_wall_s,
         timed_wall_s: timed.as_secs_f64(),
         phases_ns_per_sphere_step: after.since(&before, |d| per_sphere_step(d, sphere_steps)),
+        share_shifts: {
+            let (blocks, slots) = world.share_shifts();
+            ShareShifts { blocks, slots }
+        },
     })
 }
