@@ -237,6 +237,8 @@ struct Shares {
     base_slot_cuts: Vec<usize>,
     /// Per block, its weight in the pair job (1 + pairs + 9 × pairs touching at the last refresh).
     block_weights: Vec<u64>,
+    /// Per worker, the summed `block_weights` of its `pair_blocks` (the work its pair-job time is for).
+    pair_share_weights: Vec<u64>,
     /// Per block of the neighbour list: its pair range, and its own slot range (its first slot to the
     /// next block's).
     block_pairs: Vec<(usize, usize)>,
@@ -730,12 +732,11 @@ impl World {
         for b in 0..size.saturating_sub(1) {
             let base = sh.base_pair_blocks[b].1;
             let end = match bal.block_shift.get_mut(b) {
+                // Every share keeps a block: the boundary stays above the lower share's start and leaves
+                // one block to each share above it.
                 Some(shift) if n_blocks >= size => {
-                    let (lo, hi) = (block_lo + 1, n_blocks - (size - 1 - b));
-                    let shift_now = (*shift).clamp(-most_blocks, most_blocks);
-                    let end = base.saturating_add_signed(-shift_now).clamp(lo, hi);
-                    *shift = base as isize - end as isize;
-                    end
+                    let allowed = (block_lo + 1, n_blocks - (size - 1 - b));
+                    shifted_boundary(base, shift, most_blocks, allowed)
                 }
                 _ => base,
             };
@@ -743,12 +744,7 @@ impl World {
             block_lo = end;
             let base = sh.base_slot_cuts[b];
             let cut = match bal.slot_shift.get_mut(b) {
-                Some(shift) => {
-                    let shift_now = (*shift).clamp(-most_slots, most_slots);
-                    let cut = base.saturating_add_signed(-shift_now).clamp(slot_lo, m);
-                    *shift = base as isize - cut as isize;
-                    cut
-                }
+                Some(shift) => shifted_boundary(base, shift, most_slots, (slot_lo, m)),
                 None => base,
             };
             slot_ends.push(cut);
@@ -762,6 +758,11 @@ impl World {
                 .collect()
         };
         sh.pair_blocks = ranges(&block_ends);
+        sh.pair_share_weights = sh
+            .pair_blocks
+            .iter()
+            .map(|&(k0, k1)| sh.block_weights.get(k0..k1).map_or(0, |ws| ws.iter().sum()))
+            .collect();
         sh.slots = ranges(&slot_ends);
         sh.wall_candidates = sh
             .slots
@@ -1561,10 +1562,12 @@ impl World {
             }
             (tally, start.map(|t| t.elapsed().saturating_sub(waited)))
         });
-        let sh = &self.shares;
-        for (w, (&(_, busy), &(k0, k1))) in tallies.iter().zip(&sh.pair_blocks).enumerate() {
+        for (w, (&(_, busy), &weight)) in tallies
+            .iter()
+            .zip(&self.shares.pair_share_weights)
+            .enumerate()
+        {
             if let Some(busy) = busy {
-                let weight = sh.block_weights.get(k0..k1).map_or(0, |ws| ws.iter().sum());
                 self.balance.pairs.add(w, busy, weight);
             }
         }
@@ -1748,4 +1751,15 @@ fn worse(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
     } else {
         b
     }
+}
+
+/// A share boundary at `base` moved down by `shift` (the balance's shift from the lower worker to the
+/// upper; negative moves it up), by at most `most` and kept within `allowed` (inclusive). `shift` is left
+/// at what was applied, so that a clamped shift does not grow beyond what the boundary can follow.
+fn shifted_boundary(base: usize, shift: &mut isize, most: isize, allowed: (usize, usize)) -> usize {
+    let end = base
+        .saturating_add_signed(-(*shift).clamp(-most, most))
+        .clamp(allowed.0, allowed.1);
+    *shift = base as isize - end as isize;
+    end
 }
