@@ -88,6 +88,6 @@ fn the_pinned_lift_ends_where_it_always_has() {
     assert_eq!(pinned_lift(2), (hash, angle_deg, steps));
 }
 
-const PINNED_HASH: u64 = 0x5dea_8571_2a62_b3b4;
-const PINNED_ANGLE_DEG: f64 = 18.000247858420135;
-const PINNED_STEPS: u64 = 45850;
+const PINNED_HASH: u64 = 0x2815_d901_18aa_563f;
+const PINNED_ANGLE_DEG: f64 = 18.85127423388133;
+const PINNED_STEPS: u64 = 37000;

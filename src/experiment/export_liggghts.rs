@@ -233,13 +233,21 @@ fix ins all insert/stream seed ${{seed}} distributiontemplate pdd nparticles {co
     vel constant 0. 0. -{speed} overlapcheck yes all_in yes orientation random insertion_face face extrude_length {extrude}
 fix integr all multisphere allow_group_and_set yes
 variable zmax equal bound(all,zmax)
-variable kepc equal ke/{count}
-thermo_style custom step time atoms ke v_zmax
+# The rest tests count translation and rotation of the bodies, as Repose's do (thermo's ke is translation only).
+compute ketr all ke/multisphere
+compute kerot all erotate/multisphere
+variable nbody equal atoms/{nspheres}
+variable kepc equal (c_ketr+c_kerot)/(v_nbody+1e-30)
+thermo_style custom step time atoms ke v_kepc v_zmax
 thermo {thermo}
 thermo_modify lost ignore norm no
 
-# Fill: until every clump is made, and half a second more.
-run {fill_steps}
+# Fill: until every clump is inserted, then until the last one has crossed the face (Repose's fill ends
+# when the last clump is released there).
+label filling
+run {chunk_steps}
+if "$(atoms) < {all_spheres} && $(time) < {fill_max}" then "jump SELF filling"
+run {cross_steps}
 unfix ins
 
 # Settle: at least {settle_min} s, then until the kinetic energy per clump is below {rest} J, at most {settle_max} s.
@@ -280,8 +288,11 @@ print "FINAL atoms=$(atoms) zmax=$(v_zmax) ke=$(ke) time=$(time)"
         speed = p.factory.insert_speed_m_s,
         extrude = p.factory.extrude_m,
         thermo = ((0.1 / dt).round() as u64).max(1),
-        fill_steps = ((count as f64 / p.factory.rate_per_s + 0.5) / dt).round() as u64,
-        chunk_steps = ((0.05 / dt).round() as u64).max(1),
+        nspheres = template.spheres.len(),
+        fill_max = 3.0 * count as f64 / p.factory.rate_per_s + 10.0,
+        all_spheres = count * template.spheres.len(),
+        cross_steps = ((p.factory.extrude_m / p.factory.insert_speed_m_s / dt).ceil() as u64).max(1),
+        chunk_steps = ((0.01 / dt).round() as u64).max(1),
         lift_chunk_steps = ((0.002 / p.cylinder.lift_speed_m_s / dt).round() as u64).max(1),
         settle_min = st.settle_min_s,
         settle_max = st.settle_max_s,

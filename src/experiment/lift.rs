@@ -17,7 +17,7 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
-use super::fill::FillSchedule;
+use super::fill::{Stream, StreamSpec};
 use super::preset::{LoadedPreset, TemplateFile};
 use super::recording::{
     Frame, Header, RecordedImaging, RecordingError, RecordingWriter, recorded_template,
@@ -178,9 +178,6 @@ pub fn run_lift(
     let scale_min = p.particles.size_min_m / template.reference_size_m;
     let scale_max = p.particles.size_max_m / template.reference_size_m;
     let r_min = radii_ref.iter().copied().fold(f64::INFINITY, f64::min) * scale_min;
-    let bound_ref = template
-        .clump()
-        .bounding_radius_about(unit.center_of_mass_m);
 
     let mut table = PairTable::default();
     let coal = table.add_material(p.materials.coal);
@@ -238,7 +235,6 @@ pub fn run_lift(
         &unit,
         &radii_ref,
         (scale_min, scale_max),
-        bound_ref,
         cylinder,
         &mut Recorder {
             writer: &mut writer,
@@ -280,7 +276,6 @@ fn simulate(
     unit: &MassProperties,
     radii_ref: &[f64],
     (scale_min, scale_max): (f64, f64),
-    bound_ref: f64,
     cylinder: usize,
     recorder: &mut Recorder<'_, '_>,
     cancel: Option<&AtomicBool>,
@@ -288,14 +283,22 @@ fn simulate(
 ) -> Result<(Vec<f32>, Vec<PhaseMark>), RunError> {
     let p = &preset.preset;
     let dt = world.config.dt_s;
-    let schedule = FillSchedule {
+    let unit_offsets: Vec<DVec3> = unit
+        .principal_offsets_m
+        .iter()
+        .map(|o| unit.template_from_principal * *o)
+        .collect();
+    let mut stream = Stream::new(StreamSpec {
         seed: p.numerics.seed,
         scale_range: (scale_min, scale_max),
-        bound_ref_m: bound_ref,
+        sphere_offsets_m: unit_offsets,
+        sphere_radii_m: radii_ref.to_vec(),
         half_side_m: 0.5 * p.factory.size_m,
-        bottom_z_m: p.cylinder.height_m + p.factory.above_rim_m,
+        face_z_m: p.cylinder.height_m + p.factory.above_rim_m,
         extrude_m: p.factory.extrude_m,
-    };
+        rate_per_s: p.factory.rate_per_s,
+        insert_speed_m_s: p.factory.insert_speed_m_s,
+    });
     let mut scales: Vec<f32> = Vec::new();
     let fill_done = |world: &World, made: usize| {
         if p.particles.fill_mass_kg > 0.0 {
@@ -322,9 +325,7 @@ fn simulate(
         + p.cylinder.lift_max_m / p.cylinder.lift_speed_m_s
         + p.stop.post_max_s;
 
-    let insert_interval = 0.02f64.max(dt);
-    let mut next_insert = 0.0;
-    let mut owed = 0.0f64;
+    let mut next_insert = stream.next_release_s(0.0);
     let mut made = 0usize;
     let mut phase = Phase::Fill;
     let mut phase_start = 0.0;
@@ -342,39 +343,43 @@ fn simulate(
     loop {
         let t = world.time_s;
         if phase == Phase::Fill && t >= next_insert {
-            owed += p.factory.rate_per_s * insert_interval;
-            // The next clump of the sequence waits while its place is taken (fill.rs says why).
-            while owed >= 1.0 && !fill_done(world, made) {
-                let c = schedule.candidate(made);
-                let r_bound = c.bound_m(&schedule);
-                let free = (0..world.bodies.len()).all(|b| {
-                    !world.bodies.active[b] || {
-                        let other =
-                            bound_ref * f64::from(scales[world.bodies.id[b].creation_index()]);
-                        (world.bodies.pos[b] - c.position_m).length() > other + r_bound
-                    }
-                });
-                if !free {
+            let speed = p.factory.insert_speed_m_s;
+            let mut held = Vec::new();
+            for release in stream.released_by(t) {
+                if fill_done(world, made) {
                     break;
                 }
-                let mp = unit.scaled(c.scale);
-                let radii: Vec<f64> = radii_ref.iter().map(|r| r * c.scale).collect();
+                let position = release.position_at(t, speed);
+                let mp = unit.scaled(release.scale);
+                let radii: Vec<f64> = radii_ref.iter().map(|r| r * release.scale).collect();
+                if !place_is_free(world, &mp, &radii, position, release.orientation) {
+                    held.push(release);
+                    continue;
+                }
                 world.add_body(&BodySpec {
                     mass_properties: &mp,
                     radii_m: &radii,
                     density_kg_m3: p.materials.coal.density_kg_m3,
                     material: 0,
-                    position: c.position_m,
-                    orientation: c.orientation,
-                    velocity: DVec3::new(0.0, 0.0, -p.factory.insert_speed_m_s),
+                    position,
+                    orientation: release.orientation,
+                    velocity: DVec3::new(0.0, 0.0, -speed),
                     omega: DVec3::ZERO,
                     tag: 0,
                 });
-                scales.push(c.scale as f32);
+                scales.push(release.scale as f32);
                 made += 1;
-                owed -= 1.0;
             }
-            next_insert += insert_interval;
+            // Held clumps are tried again at the next step, in their order.
+            let retry = !held.is_empty();
+            for release in held.into_iter().rev() {
+                stream.hold(release);
+            }
+            next_insert = if retry {
+                t + dt
+            } else {
+                stream.next_release_s(t)
+            };
         }
 
         let removed_before = world.removed_bodies;
@@ -554,6 +559,35 @@ fn tunnelled(
         }
     }
     Ok(())
+}
+
+/// True when no sphere of a clump about to be released at `position` overlaps a sphere of the world.
+fn place_is_free(
+    world: &World,
+    mp: &MassProperties,
+    radii: &[f64],
+    position: DVec3,
+    orientation: glam::DQuat,
+) -> bool {
+    let quat = orientation * mp.template_from_principal;
+    let spheres: Vec<(DVec3, f64)> = mp
+        .principal_offsets_m
+        .iter()
+        .zip(radii)
+        .map(|(o, r)| (position + quat * *o, *r))
+        .collect();
+    let reach = spheres
+        .iter()
+        .map(|(c, r)| (*c - position).length() + r)
+        .fold(0.0, f64::max);
+    let s = &world.spheres;
+    (0..s.pos.len()).all(|k| {
+        !world.bodies.active[s.body[k] as usize]
+            || (s.pos[k] - position).length() >= reach + s.radius_m[k]
+            || spheres
+                .iter()
+                .all(|(c, r)| (s.pos[k] - *c).length() >= r + s.radius_m[k])
+    })
 }
 
 /// Σ m g z of the active bodies above the plate, J.
