@@ -15,7 +15,7 @@ mkdir -p "$out"
 resume=()
 [ -f "$out/runs.csv" ] && resume=(--resume)
 start=$(date +%s)
-"$bin" doe --design "$here/presets/paper-table2.toml" --out "$out" --jobs 2 --threads 2 "${resume[@]}" \
+"$bin" doe --design "$here/presets/paper-table2.toml" --out "$out" --jobs "${JOBS:-2}" --threads "${THREADS:-2}" "${resume[@]}" \
   --solve A --fix B=0.03 --target-sd 1.6 --target-n 3 >"$out/analysis.txt" 2>>"$out/log.txt"
 echo "campaign: $(( $(date +%s) - start )) s wall this session" >>"$out/log.txt"
 "$bin" analyze --runs "$out/runs.csv" --target 31.47 --solve A --fix B=0.03 --target-sd 1.6 --target-n 3 \

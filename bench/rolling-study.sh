@@ -17,7 +17,7 @@ for c in "${candidates[@]}"; do
   resume=()
   [ -f "$out/runs.csv" ] && resume=(--resume)
   echo "== $c"
-  "$bin" doe --design "$here/presets/rolling-study/$c.toml" --out "$out" --jobs 2 --threads 2 "${resume[@]}" \
+  "$bin" doe --design "$here/presets/rolling-study/$c.toml" --out "$out" --jobs "${JOBS:-2}" --threads "${THREADS:-2}" "${resume[@]}" \
     >"$out/analysis.txt" 2>"$out/log.txt"
 done
 

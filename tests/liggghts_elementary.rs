@@ -4,14 +4,11 @@
 //!
 //! Each case runs at the paper's coal (G = 2e8 Pa) and at the demo preset's soft coal (G = 2e6 Pa), with
 //! LIGGGHTS' own time step (20 % of the Rayleigh step of the smallest sphere). What is compared, at every
-//! stored sample (about 200 a case): the velocity of the mean of each body's sphere centres and the body's
-//! angular velocity, and, for the pairs without gravity, the contact force on body 0. The tolerances,
-//! stated per case below, are relative to the largest value of the compared quantity over the history:
-//! - single spheres: 1e-6 for the pairs, 1e-4 for the sphere on the plate and on the moving cylinder (the
-//!   reference's cylinder is a 720-facet mesh whose facets lie up to 1e-5 of the radius inside the circle);
-//! - clumps: 2 % (LIGGGHTS finds a clump's mass, centre and inertia by Monte Carlo with 10⁶ samples,
-//!   Repose on a grid: the two bodies differ by about 1e-3 in their moments, which a tipping lump
-//!   amplifies).
+//! stored sample (about 200 a case, every few steps): the velocity of the mean of each body's sphere centres,
+//! the body's angular velocity, and the contact force on each body as the impulse per sample interval
+//! (m Δv/Δt from the two codes' own velocities, so both sides are the same quantity). Errors are relative
+//! to the largest value of the compared quantity over the case; the tolerances are stated per case in
+//! the tests below and say why they are what they are.
 #![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use std::path::{Path, PathBuf};
@@ -36,6 +33,7 @@ struct Body {
 
 #[derive(Deserialize)]
 struct Meta {
+    what: String,
     shear_modulus_coal_pa: f64,
     dt_s: f64,
     every: u64,
@@ -55,14 +53,10 @@ struct Sample {
     x: DVec3,
     v: DVec3,
     w: DVec3,
-    f: DVec3,
 }
 
 fn data_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("LIGGGHTS_ELEMENTARY_DIR") {
-        return PathBuf::from(dir);
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/liggghts-elementary")
+    repo().join("tests/data/liggghts-elementary")
 }
 
 fn load(case: &str) -> (Meta, Vec<Vec<Sample>>) {
@@ -81,7 +75,6 @@ fn load(case: &str) -> (Meta, Vec<Vec<Sample>>) {
             x: v3(2),
             v: v3(5),
             w: v3(8),
-            f: v3(11),
         };
         if s.body == 0 {
             frames.push(Vec::with_capacity(n));
@@ -99,20 +92,17 @@ fn coal(g: f64) -> Material {
     }
 }
 
-/// What Repose gives at a sample, in the reference's terms (mean of sphere centres, its velocity, ω).
-fn observe(world: &World, body: usize, mean_offset: DVec3) -> (DVec3, DVec3, DVec3) {
-    let b = &world.bodies;
-    let arm = b.quat[body] * mean_offset;
-    (
-        b.pos[body] + arm,
-        b.vel[body] + b.omega[body].cross(arm),
-        b.omega[body],
-    )
+/// Both codes' histories of one case, sample by sample: (reference, Repose) per body.
+struct Replay {
+    meta: Meta,
+    times: Vec<f64>,
+    /// [sample][body] = (reference, Repose).
+    samples: Vec<Vec<(Sample, Sample)>>,
+    masses: Vec<f64>,
 }
 
-/// Runs one stored case in Repose and returns the largest relative errors of velocity, angular velocity
-/// and (pairs without gravity) contact force.
-fn replay(case: &str) -> (f64, f64, f64) {
+/// Runs one stored case in Repose from the reference's first sample.
+fn replay(case: &str) -> Replay {
     let (meta, frames) = load(case);
     let mut table = PairTable::default();
     let c = table.add_material(coal(meta.shear_modulus_coal_pa));
@@ -136,6 +126,7 @@ fn replay(case: &str) -> (f64, f64, f64) {
     };
     let mut world = World::new(table, config);
     if meta.walls.iter().any(|w| w == "plate") {
+        // LIGGGHTS' `zplane` primitive: an infinite plane.
         world.add_wall(Wall::fixed(
             WallShape::Plane {
                 point: DVec3::ZERO,
@@ -155,7 +146,7 @@ fn replay(case: &str) -> (f64, f64, f64) {
         ));
         world.walls[k].velocity_m_s = DVec3::new(0.0, 0.0, meta.cylinder_speed_m_s);
     }
-    let lump = TemplateFile::find("coal-10-ball", Some(&Path::new(env!("CARGO_MANIFEST_DIR")).join("presets")))
+    let lump = TemplateFile::find("coal-10-ball", Some(&repo().join("presets")))
         .unwrap()
         .clump();
     let mut offsets = Vec::new();
@@ -173,124 +164,168 @@ fn replay(case: &str) -> (f64, f64, f64) {
         };
         let mp = template.mass_properties(120).unwrap();
         let radii: Vec<f64> = template.spheres.iter().map(|s| s.radius_m).collect();
-        // Mean of the sphere centres relative to the centre of mass, in the template frame.
-        let mean = template
-            .spheres
-            .iter()
-            .map(|s| s.center_m)
-            .sum::<DVec3>()
+        // The mean of the sphere centres relative to the centre of mass, in the template frame: the
+        // reference point both codes report.
+        let mean = template.spheres.iter().map(|s| s.center_m).sum::<DVec3>()
             / template.spheres.len() as f64
             - mp.center_of_mass_m;
         let arm = orientation * mean;
-        let position = start.x - arm;
         world.add_body(&BodySpec {
             mass_properties: &mp,
             radii_m: &radii,
             density_kg_m3: 1500.0,
             material: c,
-            position,
+            position: start.x - arm,
             orientation,
             velocity: start.v - start.w.cross(arm),
             omega: start.w,
             tag: 0,
         });
-        // Offsets are applied to the body's own frame below: the template frame's mean offset in the
-        // principal frame the world keeps.
+        // The world keeps orientations of the principal frame: the same offset in that frame.
         offsets.push(mp.template_from_principal.inverse() * mean);
         masses.push(mp.volume_m3 * 1500.0);
     }
-    let scale = |f: &dyn Fn(&Sample) -> f64| {
-        frames
-            .iter()
-            .flatten()
-            .map(f)
-            .fold(0.0, f64::max)
-            .max(1e-12)
-    };
-    let v_scale = scale(&|s| s.v.length());
-    let w_scale = scale(&|s| s.w.length());
-    let f_scale = scale(&|s| s.f.length());
-    let (mut ev, mut ew, mut ef) = (0.0f64, 0.0f64, 0.0f64);
-    let mut previous_v0 = world.bodies.vel[0];
-    for frame in frames.iter().skip(1) {
-        world.run_steps(meta.every - 1);
-        let before = world.bodies.vel[0];
-        world.run_steps(1);
-        previous_v0 = std::mem::replace(&mut previous_v0, before);
-        for s in frame {
-            let (x, v, w) = observe(&world, s.body, offsets[s.body]);
-            if std::env::var("DEBUG_CASE").is_ok_and(|c| c == case) {
-                println!("b{} x {:.4?}/{:.4?} v {:.4?}/{:.4?} w {:.3?}/{:.3?}", s.body, x.to_array(), s.x.to_array(), v.to_array(), s.v.to_array(), w.to_array(), s.w.to_array());
-            }
-            ev = ev.max((v - s.v).length() / v_scale);
-            ew = ew.max((w - s.w).length() / w_scale);
+    let mut samples = Vec::new();
+    let mut times = Vec::new();
+    for (n, frame) in frames.iter().enumerate() {
+        if n > 0 {
+            world.run_steps(meta.every);
         }
-        if !meta.gravity && meta.walls.is_empty() {
-            // The force of the last step from the velocity Verlet update: m (v_n − v_{n−1}) / dt is the
-            // mean of the step's two forces; LIGGGHTS' dump gives the step's end force. Compared within
-            // the tolerance where both vary slowly (the same rule on both sides would need Repose's
-            // internal force, which the world folds into its kicks).
-            let f_repose = (world.bodies.vel[0] - before) * (masses[0] / meta.dt_s);
-            let f_ref = frame[0].f;
-            ef = ef.max((f_repose - f_ref).length() / f_scale);
+        times.push(n as f64 * meta.every as f64 * meta.dt_s);
+        samples.push(
+            frame
+                .iter()
+                .map(|reference| {
+                    let b = &world.bodies;
+                    let k = reference.body;
+                    let arm = b.quat[k] * offsets[k];
+                    let ours = Sample {
+                        body: k,
+                        x: b.pos[k] + arm,
+                        v: b.vel[k] + b.omega[k].cross(arm),
+                        w: b.omega[k],
+                    };
+                    (*reference, ours)
+                })
+                .collect(),
+        );
+    }
+    Replay {
+        meta,
+        times,
+        samples,
+        masses,
+    }
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+/// The largest relative errors over samples with time ≤ `until_s`: (velocity, angular velocity, force).
+fn errors(r: &Replay, until_s: f64) -> (f64, f64, f64) {
+    let upto = r.times.iter().take_while(|t| **t <= until_s).count();
+    let mut scale = (1e-12f64, 1e-12f64, 1e-12f64);
+    let mut err = (0.0f64, 0.0f64, 0.0f64);
+    let force = |a: &Sample, b: &Sample, m: f64, dt: f64| (b.v - a.v) * (m / dt);
+    for n in 0..upto {
+        for (k, (reference, ours)) in r.samples[n].iter().enumerate() {
+            scale.0 = scale.0.max(reference.v.length());
+            scale.1 = scale.1.max(reference.w.length());
+            err.0 = err.0.max((ours.v - reference.v).length());
+            err.1 = err.1.max((ours.w - reference.w).length());
+            if n > 0 {
+                let dt = r.times[n] - r.times[n - 1];
+                let (prev_ref, prev_ours) = r.samples[n - 1][k];
+                let f_ref = force(&prev_ref, reference, r.masses[k], dt);
+                let f_ours = force(&prev_ours, ours, r.masses[k], dt);
+                scale.2 = scale.2.max(f_ref.length());
+                err.2 = err.2.max((f_ours - f_ref).length());
+            }
         }
     }
-    (ev, ew, ef)
+    (err.0 / scale.0, err.1 / scale.1, err.2 / scale.2)
 }
 
-fn check(case: &str, tol_v: f64, tol_w: f64, tol_f: f64) {
-    let (ev, ew, ef) = replay(case);
-    println!("{case}: velocity {ev:.2e}, angular velocity {ew:.2e}, force {ef:.2e}");
-    assert!(ev <= tol_v, "{case}: velocity differs by {ev:.3e} of its largest value (tolerance {tol_v:e})");
-    assert!(ew <= tol_w, "{case}: angular velocity differs by {ew:.3e} of its largest value (tolerance {tol_w:e})");
-    assert!(ef <= tol_f, "{case}: contact force differs by {ef:.3e} of its largest value (tolerance {tol_f:e})");
+/// Asserts the errors of `case` up to `until_s` within `tolerance` (velocity, angular velocity, force).
+fn agrees(case: &str, until_s: f64, tolerance: (f64, f64, f64)) -> Replay {
+    let r = replay(case);
+    let (ev, ew, ef) = errors(&r, until_s);
+    println!("{case}: velocity {ev:.2e}, angular velocity {ew:.2e}, force {ef:.2e} (of their largest values)");
+    assert!(
+        ev <= tolerance.0 && ew <= tolerance.1 && ef <= tolerance.2,
+        "{case} ({}): Repose differs from LIGGGHTS by {ev:.3e} in velocity, {ew:.3e} in angular velocity, \
+         {ef:.3e} in force, of their largest values (tolerances {:e}, {:e}, {:e})",
+        r.meta.what,
+        tolerance.0,
+        tolerance.1,
+        tolerance.2
+    );
+    r
 }
 
+const COALS: [&str; 2] = ["stiff", "soft"];
+
+/// Two spheres, head-on and oblique with spin: the contact law alone (Hertz with damping, the history
+/// spring and its Coulomb cap on |F_n|, CDT with relative ω, R*, elastic force and torsion removed). Both
+/// codes compute the same formulas in double precision; 1e-4 leaves room for their different operation
+/// order, nothing for a different law (a missing torsion removal or lever arm moves the spins by 1e-2).
 #[test]
-fn probe() {
-    for case in [
-        "pair_headon", "pair_oblique_spin", "sphere_plate_roll", "sphere_cylinder_moving",
-        "clump_pair_oblique", "clump_plate_tip",
-    ] {
-        for coal in ["stiff", "soft"] {
-            let name = format!("{case}-{coal}");
-            if !data_dir().join(format!("{name}.csv")).is_file() {
-                continue;
-            }
-            let (ev, ew, ef) = replay(&name);
-            println!("{name}: velocity {ev:.2e}, angular velocity {ew:.2e}, force {ef:.2e}");
+fn sphere_pairs_agree_with_liggghts() {
+    for coal in COALS {
+        for case in ["pair_headon", "pair_oblique_spin"] {
+            agrees(&format!("{case}-{coal}"), f64::INFINITY, (1e-4, 1e-4, 1e-4));
         }
     }
-    let _ = check;
 }
 
+/// A sphere sliding, then rolling on the plate until rolling friction stops it (0.5 s): the wall contact,
+/// the lever arm R − δ/2 of the tangential force, and wall CDT with ω_i and R_i.
 #[test]
-#[ignore]
-fn dump_series() {
-    let case = std::env::var("CASE").unwrap();
-    let (meta, frames) = load(&case);
-    let _ = (meta, frames);
+fn a_sphere_rolling_on_the_plate_agrees_with_liggghts() {
+    for coal in COALS {
+        agrees(&format!("sphere_plate_roll-{coal}"), f64::INFINITY, (1e-5, 1e-5, 1e-4));
+    }
 }
 
+/// A spinning sphere thrown at the rising cylinder, at a facet centre of the deck's 72-facet mesh: the
+/// moving wall's velocity in the contact's slip. Repose's exact cylinder has the facet plane's distance
+/// from the axis; what is left is the facet being flat where the cylinder is curved, 1e-3 of the overlap
+/// over the contact's width, hence 2e-3. (At a facet's edge LIGGGHTS counts the contact once per facet:
+/// `results/liggghts-parity/mesh-edges.txt`.)
 #[test]
-#[ignore]
-fn print_lump_mass_properties() {
-    let lump = TemplateFile::find("coal-10-ball", Some(&Path::new(env!("CARGO_MANIFEST_DIR")).join("presets")))
-        .unwrap()
-        .clump();
-    let mp = lump.mass_properties(120).unwrap();
-    println!("mass {:.6e} com {:?} principal {:?} tensor {:?}", mp.volume_m3 * 1500.0, mp.center_of_mass_m, mp.principal_inertia_m5 * 1500.0, mp.inertia_tensor_m5 * 1500.0);
+fn a_sphere_against_the_rising_cylinder_agrees_with_liggghts() {
+    for coal in COALS {
+        agrees(&format!("sphere_cylinder_moving-{coal}"), f64::INFINITY, (2e-3, 2e-3, 2e-3));
+    }
 }
 
+/// Two lumps colliding obliquely with spin: clump loads (Σ f, Σ (x − x_cm) × f + τ), same-body exclusion,
+/// body masses in m*, the rotation update. LIGGGHTS finds a clump's centre and inertia by Monte Carlo
+/// (10⁶ draws: 6e-4 in mass, about 1e-3 in the moments and 1.6° in the principal axes against Repose's
+/// grid), so the two bodies differ by that much: 1e-2 for velocities and spins, 3e-2 for the forces.
 #[test]
-#[ignore]
-fn print_start_spheres() {
-    let (meta, frames) = load("clump_plate_tip-soft");
-    let lump = TemplateFile::find("coal-10-ball", Some(&Path::new(env!("CARGO_MANIFEST_DIR")).join("presets"))).unwrap().clump();
-    let q = &meta.bodies[0].q_start;
-    let orientation = DQuat::from_xyzw(q[1], q[2], q[3], q[0]).normalize();
-    let mean = lump.spheres.iter().map(|s| s.center_m).sum::<DVec3>() / 10.0;
-    for s in &lump.spheres {
-        println!("{:?}", (frames[0][0].x + orientation * (s.center_m - mean)).to_array());
+fn clump_pairs_agree_with_liggghts() {
+    for coal in COALS {
+        agrees(&format!("clump_pair_oblique-{coal}"), f64::INFINITY, (1e-2, 1e-2, 3e-2));
+    }
+}
+
+/// A lump dropped tilted and spinning onto the plate: its first impact is compared sample by sample (the
+/// clumps' 1e-3 differences above grow to about 1 % in one impact; the bounces after it multiply them, as
+/// any rattling body does), and then where it comes to rest, within 2 mm (a tenth of its size).
+#[test]
+fn a_clump_tipping_on_the_plate_agrees_with_liggghts() {
+    for coal in COALS {
+        let case = format!("clump_plate_tip-{coal}");
+        let r = agrees(&case, 0.04, (3e-2, 3e-2, 5e-2));
+        let (reference, ours) = r.samples.last().unwrap()[0];
+        let apart = (ours.x - reference.x).length();
+        println!("{case}: at rest {apart:.2e} m from LIGGGHTS' lump");
+        assert!(
+            apart < 2e-3,
+            "{case}: the lump comes to rest {apart:.2e} m from LIGGGHTS' (tolerance 2e-3 m)"
+        );
+        assert!(reference.v.length() < 1e-3, "{case}: LIGGGHTS' lump is still moving");
     }
 }

@@ -23,6 +23,22 @@ NU_COAL, NU_STEEL = 0.3, 0.29
 RHO_COAL = 1500.0
 E_CC, E_CS, MU_CC, MU_CS, MUR_CC, MUR_CS = 0.64, 0.65, 0.53, 0.38, 0.048, 0.03
 CYL_R = 0.065
+# The lift deck's cylinder mesh (src/experiment/export_liggghts.rs): 72 facets round, 6 rows up; a facet's
+# plane lies R cos(pi/72) from the axis, so a sphere that stays on the radius through a facet's centre meets
+# a plane at that distance (Repose's cylinder in the replay has this radius).
+CYL_SEGMENTS, CYL_ROWS = 72, 6
+CYL_INSET = CYL_R * math.cos(math.pi / CYL_SEGMENTS)
+FACET_ANGLE = math.pi / CYL_SEGMENTS
+
+
+def facet_centre(radial, z):
+    """A point (or vector) at `radial` along the radius through the first facet's centre, height z."""
+    return [radial * math.cos(FACET_ANGLE), radial * math.sin(FACET_ANGLE), z]
+
+
+def facet_tangent(about_tangent, about_axis):
+    """An angular velocity about the facet's horizontal tangent and about the vertical."""
+    return [-about_tangent * math.sin(FACET_ANGLE), about_tangent * math.cos(FACET_ANGLE), about_axis]
 
 
 def template_spheres():
@@ -55,15 +71,16 @@ pair_coeff * *
 """
 
 
-def cylinder_stl(path, radius, height, z0, segments=720):
-    """A fine open cylinder (720 facets round: 1e-5 of the radius from the circle)."""
+def cylinder_stl(path, radius, height, z0, segments=CYL_SEGMENTS, rows=CYL_ROWS):
+    """The open cylinder as the lift deck meshes it: `segments` facets round, `rows` up."""
     with open(path, "w") as f:
         f.write("solid cyl\n")
-        for i in range(segments):
+        for i, k in ((i, k) for k in range(rows) for i in range(segments)):
             a0, a1 = 2 * math.pi * i / segments, 2 * math.pi * (i + 1) / segments
+            za, zb = z0 + height * k / rows, z0 + height * (k + 1) / rows
             p = lambda a, z: (radius * math.cos(a), radius * math.sin(a), z)
-            for tri in ((p(a0, z0), p(a0, z0 + height), p(a1, z0)),
-                        (p(a1, z0), p(a0, z0 + height), p(a1, z0 + height))):
+            for tri in ((p(a0, za), p(a0, zb), p(a1, za)),
+                        (p(a1, za), p(a0, zb), p(a1, zb))):
                 u = [tri[1][k] - tri[0][k] for k in range(3)]
                 v = [tri[2][k] - tri[0][k] for k in range(3)]
                 n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
@@ -97,10 +114,11 @@ def cases():
             gravity=True, walls=["plate"], time=0.5,
             bodies=[dict(kind="sphere", radius=r, x=[0, 0, r], v=[0.6, 0, 0], w=[0, -30, 0])]),
         "sphere_cylinder_moving": dict(
-            what="a coal sphere (R 8 mm) thrown against the inside of the steel cylinder rising at 0.03 m/s",
+            what="a coal sphere (R 8 mm), spinning and falling, thrown at a facet centre of the lift deck's "
+                 "72-facet cylinder mesh while the cylinder rises at 0.03 m/s",
             gravity=True, walls=["cylinder"], time=0.03, cylinder_speed=0.03,
-            bodies=[dict(kind="sphere", radius=r, x=[CYL_R - r - 0.0002, 0, 0.2], v=[0.4, 0.2, 0],
-                         w=[0, 0, 15])]),
+            bodies=[dict(kind="sphere", radius=r, x=facet_centre(CYL_INSET - r - 0.0002, 0.2),
+                         v=facet_centre(0.4, -0.1), w=facet_tangent(20.0, 5.0))]),
         "clump_pair_oblique": dict(
             what="two 25 mm coal lumps (coal-10-ball) oblique at 0.6 m/s, both spinning, no gravity",
             gravity=False, walls=[], time=0.02,
@@ -110,7 +128,7 @@ def cases():
                          q=clump_q)]),
         "clump_plate_tip": dict(
             what="a 25 mm coal lump dropped tilted and spinning onto the steel plate: it lands, tips and rolls",
-            gravity=True, walls=["plate"], time=0.3,
+            gravity=True, walls=["plate"], time=0.8,
             bodies=[dict(kind="clump", x=[0, 0, 0.02], v=[0.3, 0, -0.2], w=[5, -20, 3], q=clump_q)]),
     }
 
@@ -258,6 +276,54 @@ def body_state(atoms):
     return xm, vm, w, f
 
 
+def mesh_edge_probe(keep):
+    """A sphere (R 8 mm) thrown radially at 0.4 m/s against the deck's 72-facet cylinder mesh at a facet's
+    centre, a quarter of the way to its edge, and at the edge between two facets, and against LIGGGHTS'
+    exact primitive cylinder: peak force, steps in contact, rebound speed. Written to
+    results/liggghts-parity/mesh-edges.txt."""
+    lines = ["# bench/liggghts-parity/elementary.py: a coal sphere (R 8 mm) thrown radially at 0.4 m/s at the",
+             "# inside of the steel cylinder (R 65 mm), no gravity, LIGGGHTS-PUBLIC 3.8",
+             "coal,wall,hit,peak_force_n,contact_steps,rebound_over_impact"]
+    for coal, g in COALS.items():
+        dt = 0.2 * rayleigh_dt(0.008, g, NU_COAL, RHO_COAL)
+        for wall, hit_deg in (("primitive", 0.0), ("mesh72", 2.5), ("mesh72", 1.25), ("mesh72", 0.0)):
+            folder = os.path.join(keep, f"edge-{coal}-{wall}-{hit_deg}") if keep else tempfile.mkdtemp(prefix="lgt-")
+            os.makedirs(folder, exist_ok=True)
+            a = math.radians(hit_deg)
+            r0 = CYL_R - 0.008 - 0.0003
+            deck = ["atom_style granular", "atom_modify map array", "boundary f f f", "newton off",
+                    "communicate single vel yes", "units si",
+                    "region box block -0.3 0.3 -0.3 0.3 -0.05 0.5 units box", "create_box 2 box",
+                    "neighbor 0.002 bin", "neigh_modify delay 0", materials(g), f"timestep {dt:e}"]
+            if wall == "mesh72":
+                cylinder_stl(os.path.join(folder, "cyl.stl"), CYL_R, 0.39, 0.0)
+                deck += ["fix cyl all mesh/surface file cyl.stl type 2 curvature_tolerant yes",
+                         "fix w all wall/gran model hertz tangential history rolling_friction cdt mesh n_meshes 1 meshes cyl"]
+            else:
+                deck += [f"fix w all wall/gran model hertz tangential history rolling_friction cdt primitive type 2 zcylinder {CYL_R} 0.0 0.0"]
+            deck += ["fix integr all nve/sphere",
+                     f"create_atoms 1 single {r0 * math.cos(a)} {r0 * math.sin(a)} 0.2 units box",
+                     f"set atom 1 diameter 0.016 density {RHO_COAL} vx {0.4 * math.cos(a)} vy {0.4 * math.sin(a)} vz 0",
+                     "dump d all custom 1 traj.dump id x y z vx vy vz omegax omegay omegaz fx fy fz radius",
+                     f"run {int(round(0.01 / dt)) if coal == 'soft' else int(round(0.003 / dt))}"]
+            open(os.path.join(folder, "in.case"), "w").write("\n".join(deck) + "\n")
+            run = subprocess.run(["liggghts", "-in", "in.case"], cwd=folder, capture_output=True, text=True,
+                                 errors="replace")
+            if run.returncode != 0:
+                sys.exit(f"mesh edge probe: LIGGGHTS failed:\n{run.stdout[-2000:]}")
+            frames = read_dump(os.path.join(folder, "traj.dump"))
+            forces = [math.hypot(at[0]["fx"], at[0]["fy"]) for _, at in frames]
+            end = frames[-1][1][0]
+            rebound = -(end["vx"] * math.cos(a) + end["vy"] * math.sin(a)) / 0.4
+            where = "primitive" if wall == "primitive" else ("facet centre" if hit_deg == 2.5 else
+                                                             "quarter facet" if hit_deg == 1.25 else "edge")
+            lines.append(f"{coal},{wall},{where},{max(forces):.4f},{sum(f > 0 for f in forces)},{rebound:.4f}")
+    path = os.path.join(REPO, "results", "liggghts-parity", "mesh-edges.txt")
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    open(path, "w").write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def main():
     keep = sys.argv[sys.argv.index("--keep") + 1] if "--keep" in sys.argv else None
     os.makedirs(OUT, exist_ok=True)
@@ -288,13 +354,14 @@ def main():
             open(base + ".csv", "w").write("\n".join(rows) + "\n")
             meta = dict(case=name, coal=coal, shear_modulus_coal_pa=g, dt_s=dt, steps=steps, every=every,
                         gravity=case["gravity"], walls=case["walls"],
-                        cylinder_speed_m_s=case.get("cylinder_speed", 0.0), cylinder_radius_m=CYL_R,
+                        cylinder_speed_m_s=case.get("cylinder_speed", 0.0), cylinder_radius_m=CYL_INSET,
                         what=case["what"], bodies=case["bodies"],
                         coal_coal=dict(restitution=E_CC, static_friction=MU_CC, rolling_friction=MUR_CC),
                         coal_steel=dict(restitution=E_CS, static_friction=MU_CS, rolling_friction=MUR_CS),
                         first_dump_step=step0)
             json.dump(meta, open(base + ".json", "w"), indent=1)
             print(f"{name}-{coal}: {steps} steps of {dt:.3e} s, {len(frames)} samples")
+    mesh_edge_probe(keep)
 
 
 if __name__ == "__main__":
