@@ -88,6 +88,6 @@ fn the_pinned_lift_ends_where_it_always_has() {
     assert_eq!(pinned_lift(2), (hash, angle_deg, steps));
 }
 
-const PINNED_HASH: u64 = 0x2815_d901_18aa_563f;
-const PINNED_ANGLE_DEG: f64 = 18.85127423388133;
-const PINNED_STEPS: u64 = 37000;
+const PINNED_HASH: u64 = 0xa89c_2ad9_c044_8a04;
+const PINNED_ANGLE_DEG: f64 = 28.005065950427625;
+const PINNED_STEPS: u64 = 39700;

@@ -23,20 +23,16 @@ size_max=$(awk -F= '/^size_max_m/ {v = $2; sub(/^[ \t]+/, "", v); sub(/[ \t#].*/
 for seed in "$@"; do
   grep -q "^$code,$seed," "$csv" && continue
   if [ "$code" = repose ]; then
-    json=$("$bin" run --preset "$preset" "${physics[@]}" --seed "$seed" --threads 1 --json)
-    row=$(python3 -c 'import json,sys; d=json.loads(sys.argv[1]); ph={p["phase"]:p["start_s"] for p in d["phases"]}
-print(f"{d[\"angle_deg\"]:.4f},{d[\"paper_views_angle_deg\"]:.4f},{ph[\"lift\"]:.3f},{d[\"sim_time_s\"]:.3f}")' "$json")
+    row=$("$bin" run --preset "$preset" "${physics[@]}" --seed "$seed" --threads 1 --json | python3 "$here/bench/liggghts-parity/row.py")
   else
     deck="$work/seed-$seed"
     if [ ! -f "$deck/post/final.dump" ]; then
       "$bin" export liggghts --preset "$preset" "${physics[@]}" --seed "$seed" --out "$deck" >/dev/null
       (cd "$deck" && stdbuf -o0 liggghts -in in.lift -log log.lammps >screen.txt 2>&1)
     fi
-    json=$("$bin" measure "$deck/post/final.dump" --size-max-m "$size_max" --json)
     lift=$(awk '/^variable tl equal [0-9]/ {print $NF}' "$deck/log.lammps" | tail -1)
     end=$(sed -n 's/.*FINAL .*time=\([0-9.e+-]*\).*/\1/p' "$deck/screen.txt" | tail -1)
-    row=$(python3 -c 'import json,sys; d=json.loads(sys.argv[1])
-print(f"{d[\"angle_deg\"]:.4f},{d[\"paper_views_angle_deg\"]:.4f},{float(sys.argv[2] or "nan"):.3f},{float(sys.argv[3] or "nan"):.3f}")' "$json" "$lift" "$end")
+    row=$("$bin" measure "$deck/post/final.dump" --size-max-m "$size_max" --json | python3 "$here/bench/liggghts-parity/row.py" "$lift" "$end")
   fi
   echo "$code,$seed,$row" >>"$csv"
   echo "$name $code seed $seed: $row"

@@ -2,11 +2,12 @@
 //! rate, whose every size, place, orientation and release time follows from the seed alone, never from the
 //! state of the simulation.
 //!
-//! It works as LIGGGHTS' `insert/stream` with `all_in yes` and EDEM's dynamic factory do: every
-//! `extrude_m / insert_speed_m_s` seconds a batch of `rate_per_s` × that interval clumps is placed in the
-//! slab of thickness `extrude_m` above the face, each at a random place and orientation that overlaps no
-//! sphere of the clumps placed before it in the slab (up to [`MAX_ATTEMPTS`] draws; a clump that finds no
-//! place waits for the next batch). A placed clump moves down at the insertion speed, without gravity and
+//! It works as LIGGGHTS' `insert/stream` with `all_in yes` and an overlap check does: every
+//! `extrude_m / insert_speed_m_s` seconds a batch of `rate_per_s` × that interval clumps is placed above
+//! the face, each centre at a random place inside the face's square shrunk by the clump's bounding radius
+//! r and at a height from r to r + `extrude_m` above the face, with a random orientation, overlapping no
+//! sphere of the clumps placed before it (the batch shares [`MAX_ATTEMPTS`] draws per clump; a clump that
+//! finds no place before they run out waits for the next batch). A placed clump moves down at the insertion speed, without gravity and
 //! without contacts, until its centre of mass reaches the face, and is released into the world there, at
 //! that speed. Because the slab's motion is ballistic, every clump's place and release time are known when
 //! the batch is made: the stream is a function of the seed, and two design points run with the same seed
@@ -20,8 +21,7 @@ use glam::{DQuat, DVec3};
 
 use crate::rng::SeededRng;
 
-/// Draws of a place for one clump in one batch before it waits for the next batch (LIGGGHTS'
-/// `maxattempt` default).
+/// Draws of a place per clump of a batch, shared by the batch (LIGGGHTS' `maxattempt` default).
 pub const MAX_ATTEMPTS: u64 = 50;
 
 /// The factory's geometry, rate and clump shape.
@@ -186,9 +186,10 @@ impl Stream {
         self.slab
             .retain(|(_, p)| p.centre.z + p.bound > spec.face_z_m);
         self.owed += spec.rate_per_s * interval;
+        let mut budget = self.owed.floor().max(0.0) as u64 * MAX_ATTEMPTS;
         let mut batch_releases = Vec::new();
         while self.owed >= 1.0 {
-            let Some(placed) = self.place(self.next_index) else {
+            let Some(placed) = self.place(self.next_index, &mut budget) else {
                 break;
             };
             let (scale, orientation, centre) = placed.0;
@@ -208,17 +209,19 @@ impl Stream {
         self.pending.extend(batch_releases);
     }
 
-    /// Draws places for clump `index` until one is free in the slab; its scale, orientation and centre.
+    /// Draws places for clump `index`, each from the batch's `budget`, until one is free in the slab; its
+    /// scale, orientation and centre.
     #[allow(clippy::type_complexity)]
-    fn place(&self, index: usize) -> Option<((f64, DQuat, DVec3), Placed)> {
+    fn place(&self, index: usize, budget: &mut u64) -> Option<((f64, DQuat, DVec3), Placed)> {
         let spec = &self.spec;
         let mut rng = SeededRng::stream(spec.seed, index as u64);
         let scale = rng.range(spec.scale_range.0, spec.scale_range.1);
         let bound = self.bound_ref_m * scale;
         let half = (spec.half_side_m - bound).max(0.0);
         let z_lo = spec.face_z_m + bound;
-        let z_hi = (spec.face_z_m + spec.extrude_m - bound).max(z_lo);
-        for _ in 0..MAX_ATTEMPTS {
+        let z_hi = z_lo + spec.extrude_m;
+        while *budget > 0 {
+            *budget -= 1;
             let centre = DVec3::new(
                 rng.range(-half, half),
                 rng.range(-half, half),
