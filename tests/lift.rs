@@ -116,6 +116,7 @@ fn a_cancelled_run_leaves_no_recording() {
             recording: Some(out.join("recording.rpr")),
             cancel: Some(&cancel),
             frames: None,
+            ..Default::default()
         },
         &mut |_| {},
     );
@@ -148,6 +149,7 @@ fn recordings_follow_bodies_through_renumbering() {
             recording: None,
             cancel: None,
             frames: Some(&mut sink),
+            ..Default::default()
         },
         &mut |_| {},
     )

@@ -251,7 +251,9 @@ fn errors(r: &Replay, until_s: f64) -> (f64, f64, f64) {
 fn agrees(case: &str, until_s: f64, tolerance: (f64, f64, f64)) -> Replay {
     let r = replay(case);
     let (ev, ew, ef) = errors(&r, until_s);
-    println!("{case}: velocity {ev:.2e}, angular velocity {ew:.2e}, force {ef:.2e} (of their largest values)");
+    println!(
+        "{case}: velocity {ev:.2e}, angular velocity {ew:.2e}, force {ef:.2e} (of their largest values)"
+    );
     assert!(
         ev <= tolerance.0 && ew <= tolerance.1 && ef <= tolerance.2,
         "{case} ({}): Repose differs from LIGGGHTS by {ev:.3e} in velocity, {ew:.3e} in angular velocity, \
@@ -284,7 +286,11 @@ fn sphere_pairs_agree_with_liggghts() {
 #[test]
 fn a_sphere_rolling_on_the_plate_agrees_with_liggghts() {
     for coal in COALS {
-        agrees(&format!("sphere_plate_roll-{coal}"), f64::INFINITY, (1e-5, 1e-5, 1e-4));
+        agrees(
+            &format!("sphere_plate_roll-{coal}"),
+            f64::INFINITY,
+            (1e-5, 1e-5, 1e-4),
+        );
     }
 }
 
@@ -296,7 +302,11 @@ fn a_sphere_rolling_on_the_plate_agrees_with_liggghts() {
 #[test]
 fn a_sphere_against_the_rising_cylinder_agrees_with_liggghts() {
     for coal in COALS {
-        agrees(&format!("sphere_cylinder_moving-{coal}"), f64::INFINITY, (2e-3, 2e-3, 2e-3));
+        agrees(
+            &format!("sphere_cylinder_moving-{coal}"),
+            f64::INFINITY,
+            (2e-3, 2e-3, 2e-3),
+        );
     }
 }
 
@@ -307,7 +317,11 @@ fn a_sphere_against_the_rising_cylinder_agrees_with_liggghts() {
 #[test]
 fn clump_pairs_agree_with_liggghts() {
     for coal in COALS {
-        agrees(&format!("clump_pair_oblique-{coal}"), f64::INFINITY, (1e-2, 1e-2, 3e-2));
+        agrees(
+            &format!("clump_pair_oblique-{coal}"),
+            f64::INFINITY,
+            (1e-2, 1e-2, 3e-2),
+        );
     }
 }
 
@@ -326,6 +340,9 @@ fn a_clump_tipping_on_the_plate_agrees_with_liggghts() {
             apart < 2e-3,
             "{case}: the lump comes to rest {apart:.2e} m from LIGGGHTS' (tolerance 2e-3 m)"
         );
-        assert!(reference.v.length() < 1e-3, "{case}: LIGGGHTS' lump is still moving");
+        assert!(
+            reference.v.length() < 1e-3,
+            "{case}: LIGGGHTS' lump is still moving"
+        );
     }
 }

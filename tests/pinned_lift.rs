@@ -55,6 +55,7 @@ fn pinned_lift(threads: usize) -> (u64, f64, u64) {
         recording: None,
         cancel: None,
         frames: None,
+        ..Default::default()
     };
     // The world's thread team is as large as the rayon pool it runs in; 1100 spheres are enough for the
     // parallel step and the spatial renumbering (both from 1000).

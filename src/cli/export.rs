@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 
 use super::{BadInput, print_json};
+use repose::experiment::column::read_preset_column;
 use repose::experiment::export_liggghts::{ExportError, write_deck};
 use repose::experiment::preset::Preset;
 
@@ -30,6 +31,10 @@ pub struct LiggghtsArgs {
     /// Seed of the deck's random numbers (default: the preset's).
     #[arg(long)]
     seed: Option<u64>,
+    /// Start the deck's lift from this filled column instead of its own fill: a dump of the preset's
+    /// clumps (`id x y z radius`, the `column.dump` that `repose run --out` writes when its lift starts).
+    #[arg(long)]
+    column: Option<PathBuf>,
     /// Print one JSON document on stdout.
     #[arg(long)]
     json: bool,
@@ -48,7 +53,11 @@ pub fn run(a: ExportArgs) -> anyhow::Result<i32> {
     let ExportCommand::Liggghts(a) = a.what;
     let preset = Preset::load(&a.preset, &a.sets).map_err(|e| BadInput(e.to_string()))?;
     let seed = a.seed.unwrap_or(preset.preset.numerics.seed);
-    let files = write_deck(&preset, seed, &a.out).map_err(|e| match e {
+    let column = match &a.column {
+        Some(path) => Some(read_preset_column(&preset, path).map_err(|e| BadInput(e.to_string()))?),
+        None => None,
+    };
+    let files = write_deck(&preset, seed, column.as_deref(), &a.out).map_err(|e| match e {
         ExportError::Unsupported(m) => anyhow::Error::new(BadInput(m)),
         other => other.into(),
     })?;

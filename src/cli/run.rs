@@ -7,9 +7,10 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::{BadInput, print_json, with_threads};
-use repose::experiment::lift::{Progress, RunError};
+use repose::experiment::column::read_preset_column;
+use repose::experiment::lift::{LiftOptions, Progress, RunError};
 use repose::experiment::preset::Preset;
-use repose::experiment::run::{RunFailure, run_and_measure};
+use repose::experiment::run::{RunFailure, run_and_measure_with};
 
 /// Flags of `repose run`.
 #[derive(Debug, Args)]
@@ -29,6 +30,11 @@ pub struct RunArgs {
     /// Output folder for result.json, overlays and the recording.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Start the lift from this filled column instead of the factory's fill: a LIGGGHTS dump with
+    /// `id x y z radius` of the preset's clumps (an exported deck's `post/filled.dump`, or the
+    /// `column.dump` a run with `--out` writes when its lift starts).
+    #[arg(long)]
+    column: Option<PathBuf>,
     /// Print one JSON document on stdout.
     #[arg(long)]
     json: bool,
@@ -69,14 +75,22 @@ pub fn run(a: RunArgs) -> anyhow::Result<i32> {
         sets.push(format!("numerics.seed={seed}"));
     }
     let preset = Preset::load(&a.preset, &sets).map_err(|e| BadInput(e.to_string()))?;
+    let column = match &a.column {
+        Some(path) => Some(read_preset_column(&preset, path).map_err(|e| BadInput(e.to_string()))?),
+        None => None,
+    };
     let bar = progress_bar();
     let out = a.out.clone();
     let (result, threads) = with_threads(a.threads, || {
-        run_and_measure(
+        let options = LiftOptions {
+            column,
+            ..LiftOptions::default()
+        };
+        run_and_measure_with(
             &preset,
             out.as_deref(),
             a.threads.unwrap_or(0),
-            None,
+            options,
             &mut |p| show(&bar, p),
         )
     })?;

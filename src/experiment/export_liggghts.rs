@@ -21,6 +21,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use super::column::ColumnBody;
 use super::preset::{LoadedPreset, TemplateFile};
 use super::preset_fields::RollingChoice;
 use crate::dem::timestep::rayleigh_time_step_s;
@@ -105,8 +106,13 @@ fn square_stl(name: &str, side_m: f64, z_m: f64) -> String {
     out
 }
 
-/// The files of a deck: name and content.
-pub fn deck(preset: &LoadedPreset, seed: u64) -> Result<Vec<(PathBuf, String)>, ExportError> {
+/// The files of a deck: name and content; with `column`, the deck starts from that filled column instead
+/// of filling (the split experiment, `column.rs`).
+pub fn deck(
+    preset: &LoadedPreset,
+    seed: u64,
+    column: Option<&[ColumnBody]>,
+) -> Result<Vec<(PathBuf, String)>, ExportError> {
     let p = &preset.preset;
     let unsupported =
         |what: &str| Err(ExportError::Unsupported(format!("{}: {what}", preset.file)));
@@ -222,16 +228,12 @@ neighbor {skin} bin
 neigh_modify delay 0
 
 include materials.inc
-include particles.inc
-timestep {dt:e}
+{insertion}timestep {dt:e}
 
 fix plate all wall/gran model hertz tangential history rolling_friction cdt primitive type 2 zplane 0.0
 fix cyl all mesh/surface file meshes/cylinder.stl type 2
-fix face all mesh/surface/planar file meshes/face.stl type 1
-fix cylwall all wall/gran model hertz tangential history rolling_friction cdt mesh n_meshes 1 meshes cyl
-fix ins all insert/stream seed ${{seed}} distributiontemplate pdd nparticles {count} particlerate {rate} &
-    vel constant 0. 0. -{speed} overlapcheck yes all_in yes orientation random insertion_face face extrude_length {extrude}
-fix integr all multisphere allow_group_and_set yes
+{face}fix cylwall all wall/gran model hertz tangential history rolling_friction cdt mesh n_meshes 1 meshes cyl
+{stream}fix integr all multisphere allow_group_and_set yes
 variable zmax equal bound(all,zmax)
 # The rest tests count translation and rotation of the bodies, as Repose's do (thermo's ke is translation only).
 compute ketr all ke/multisphere
@@ -242,14 +244,7 @@ thermo_style custom step time atoms ke v_kepc v_zmax
 thermo {thermo}
 thermo_modify lost ignore norm no
 
-# Fill: until every clump is inserted, then until the last one has crossed the face (Repose's fill ends
-# when the last clump is released there).
-label filling
-run {chunk_steps}
-if "$(atoms) < {all_spheres} && $(time) < {fill_max}" then "jump SELF filling"
-run {cross_steps}
-unfix ins
-
+{fill}
 # Settle: at least {settle_min} s, then until the kinetic energy per clump is below {rest} J, at most {settle_max} s.
 variable t0 equal $(time)
 variable ts equal time-v_t0
@@ -259,7 +254,7 @@ if "${{ts}} < {settle_min}" then "jump SELF settle"
 if "${{kepc}} > {rest} && ${{ts}} < {settle_max}" then "jump SELF settle"
 
 # Lift at {lift} m/s until the rim is {clearance} m above the highest sphere's top, at most {lift_max} m.
-write_dump all custom post/filled.dump id type x y z radius
+write_dump all custom post/filled.dump id type x y z radius modify format "%d %d %.12e %.12e %.12e %.12e"
 variable tl equal $(time)
 variable rim equal {lift}*(time-v_tl)
 variable clear equal v_zmax+{top_margin}+{clearance}
@@ -277,21 +272,56 @@ label post
 run {chunk_steps}
 if "${{tq}} < {post_min}" then "jump SELF post"
 if "${{kepc}} > {rest} && ${{tq}} < {post_max}" then "jump SELF post"
-write_dump all custom post/final.dump id type x y z radius
+write_dump all custom post/final.dump id type x y z radius modify format "%d %d %.12e %.12e %.12e %.12e"
 print "FINAL atoms=$(atoms) zmax=$(v_zmax) ke=$(ke) time=$(time)"
 "#,
         preset_file = preset.file,
+        insertion = match column {
+            Some(_) => "include column.inc\n".to_string(),
+            None => "include particles.inc\n".to_string(),
+        },
+        face = match column {
+            Some(_) => "",
+            None => "fix face all mesh/surface/planar file meshes/face.stl type 1\n",
+        },
+        stream = match column {
+            Some(_) => String::new(),
+            None => format!(
+                "fix ins all insert/stream seed ${{seed}} distributiontemplate pdd nparticles {count} particlerate {rate} &\n    \
+                 vel constant 0. 0. -{speed} overlapcheck yes all_in yes orientation random insertion_face face extrude_length {extrude}\n",
+                rate = p.factory.rate_per_s,
+                speed = p.factory.insert_speed_m_s,
+                extrude = p.factory.extrude_m,
+            ),
+        },
+        fill = match column {
+            Some(bodies) => format!(
+                "# Fill: none; the {n} clumps of Repose's column are created at rest at step 1 (column.inc).\n\
+                 run 1\n\
+                 include column-unfix.inc\n\
+                 write_dump all custom post/column.dump id type x y z radius modify format \"%d %d %.12e %.12e %.12e %.12e\"\n",
+                n = bodies.len()
+            ),
+            None => format!(
+                "# Fill: until every clump is inserted, then until the last one has crossed the face (Repose's fill\n\
+                 # ends when the last clump is released there).\n\
+                 label filling\n\
+                 run {chunk_steps}\n\
+                 if \"$(atoms) < {all_spheres} && $(time) < {fill_max}\" then \"jump SELF filling\"\n\
+                 run {cross_steps}\n\
+                 unfix ins\n",
+                chunk_steps = ((0.01 / dt).round() as u64).max(1),
+                all_spheres = count * template.spheres.len(),
+                fill_max = 3.0 * count as f64 / p.factory.rate_per_s + 10.0,
+                cross_steps =
+                    ((p.factory.extrude_m / p.factory.insert_speed_m_s / dt).ceil() as u64).max(1),
+            ),
+        },
         insert_seed = prime(seed, 99),
         lever_arm = p.contact.lever_arm,
         skin = p.numerics.skin_m,
-        rate = p.factory.rate_per_s,
-        speed = p.factory.insert_speed_m_s,
-        extrude = p.factory.extrude_m,
         thermo = ((0.1 / dt).round() as u64).max(1),
         nspheres = template.spheres.len(),
-        fill_max = 3.0 * count as f64 / p.factory.rate_per_s + 10.0,
-        all_spheres = count * template.spheres.len(),
-        cross_steps = ((p.factory.extrude_m / p.factory.insert_speed_m_s / dt).ceil() as u64).max(1),
         chunk_steps = ((0.01 / dt).round() as u64).max(1),
         lift_chunk_steps = ((0.002 / p.cylinder.lift_speed_m_s / dt).round() as u64).max(1),
         settle_min = st.settle_min_s,
@@ -314,7 +344,7 @@ print "FINAL atoms=$(atoms) zmax=$(v_zmax) ke=$(ke) time=$(time)"
                 / template.reference_size_m
         ),
     );
-    Ok(vec![
+    let mut files = vec![
         (PathBuf::from("in.lift"), main),
         (PathBuf::from("materials.inc"), materials),
         (PathBuf::from("particles.inc"), particles),
@@ -327,7 +357,72 @@ print "FINAL atoms=$(atoms) zmax=$(v_zmax) ke=$(ke) time=$(time)"
             PathBuf::from("meshes/face.stl"),
             square_stl("face", p.factory.size_m, face_z),
         ),
-    ])
+    ];
+    if let Some(bodies) = column {
+        files.extend(column_files(bodies, &template, coal.density_kg_m3, seed));
+    }
+    Ok(files)
+}
+
+/// The files that create a column's clumps in LIGGGHTS: one multisphere template per clump holding its
+/// spheres where they are relative to its centre of mass (so the template's own frame is the world's and
+/// LIGGGHTS inserts it unrotated, which places the spheres exactly; a rotated insertion turns LIGGGHTS'
+/// Monte Carlo principal axes instead), inserted at rest into a box region 2e-7 m wide about that centre.
+fn column_files(
+    bodies: &[ColumnBody],
+    template: &TemplateFile,
+    density_kg_m3: f64,
+    seed: u64,
+) -> Vec<(PathBuf, String)> {
+    let clump = template.clump();
+    let com = clump
+        .mass_properties(120)
+        .map(|m| m.center_of_mass_m)
+        .unwrap_or_default();
+    let mut files = Vec::new();
+    let mut inc = String::from(
+        "# Repose's column: one template, distribution and insertion per clump (written by `repose export liggghts --column`).\n",
+    );
+    let mut unfix = String::new();
+    for (k, b) in bodies.iter().enumerate() {
+        let mut spheres = String::new();
+        for s in &clump.spheres {
+            let c = b.orientation * ((s.center_m - com) * b.scale);
+            let _ = writeln!(
+                spheres,
+                "{:.12e} {:.12e} {:.12e} {:.12e}",
+                c.x,
+                c.y,
+                c.z,
+                s.radius_m * b.scale
+            );
+        }
+        files.push((PathBuf::from(format!("column/{k}.multisphere")), spheres));
+        let x = b.position_m;
+        let (k3, h) = (3 * k as u64, 1e-7);
+        let _ = writeln!(
+            inc,
+            "fix ct{k} all particletemplate/multisphere {} atom_type 1 density constant {density_kg_m3} nspheres {} ntry 200000 spheres file column/{k}.multisphere scale 1.0 type {}\n\
+             fix cd{k} all particledistribution/discrete/numberbased {} 1 ct{k} 1.0\n\
+             region cr{k} block {} {} {} {} {} {} units box volume_limit 1e-30\n\
+             fix ci{k} all insert/pack seed {} distributiontemplate cd{k} insert_every once overlapcheck no all_in no vel constant 0. 0. 0. orientation constant 1. 0. 0. 0. region cr{k} particles_in_region 1",
+            prime(seed, 2000 + k3),
+            clump.spheres.len(),
+            k + 1,
+            prime(seed, 2001 + k3),
+            x.x - h,
+            x.x + h,
+            x.y - h,
+            x.y + h,
+            x.z - h,
+            x.z + h,
+            prime(seed, 2002 + k3),
+        );
+        let _ = writeln!(unfix, "unfix ci{k}");
+    }
+    files.push((PathBuf::from("column.inc"), inc));
+    files.push((PathBuf::from("column-unfix.inc"), unfix));
+    files
 }
 
 /// LIGGGHTS wants large primes as seeds; these are the k-th prime above 10 000 000 offset by the seed.
@@ -349,9 +444,10 @@ fn prime(seed: u64, k: u64) -> u64 {
 pub fn write_deck(
     preset: &LoadedPreset,
     seed: u64,
+    column: Option<&[ColumnBody]>,
     out: &Path,
 ) -> Result<Vec<PathBuf>, ExportError> {
-    let files = deck(preset, seed)?;
+    let files = deck(preset, seed, column)?;
     let mkdir = |d: &Path| {
         std::fs::create_dir_all(d).map_err(|source| ExportError::Write {
             file: d.display().to_string(),
@@ -359,6 +455,9 @@ pub fn write_deck(
         })
     };
     mkdir(&out.join("meshes"))?;
+    if column.is_some() {
+        mkdir(&out.join("column"))?;
+    }
     mkdir(&out.join("post"))?;
     let mut written = Vec::new();
     for (name, text) in files {

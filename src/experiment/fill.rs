@@ -303,7 +303,11 @@ mod tests {
         assert_eq!(a, b);
         assert_ne!(releases(spec(8, 400.0), 1.0)[0], a[0]);
         // 400 a second for a second, within one batch (12 clumps).
-        assert!((388..=412).contains(&a.len()), "{} released in 1 s", a.len());
+        assert!(
+            (388..=412).contains(&a.len()),
+            "{} released in 1 s",
+            a.len()
+        );
         for w in a.windows(2) {
             assert!(w[0].time_s <= w[1].time_s);
         }

@@ -17,6 +17,7 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
+use super::column::{ColumnBody, ColumnError, write_column};
 use super::fill::{Stream, StreamSpec};
 use super::preset::{LoadedPreset, TemplateFile};
 use super::recording::{
@@ -36,6 +37,9 @@ pub enum RunError {
     /// Recording I/O.
     #[error(transparent)]
     Recording(#[from] RecordingError),
+    /// Reading or writing a column.
+    #[error(transparent)]
+    Column(#[from] ColumnError),
     /// The run was cancelled.
     #[error("cancelled")]
     Cancelled,
@@ -130,6 +134,11 @@ pub struct LiftOptions<'a> {
     pub cancel: Option<&'a AtomicBool>,
     /// Receives the recording as it is made (the app scrubs it while the run goes on).
     pub frames: Option<&'a mut (dyn FnMut(FrameEvent) + Send)>,
+    /// Start from this filled column (at rest) instead of the factory's fill: the run begins with the
+    /// settle (the split experiment, `column.rs`).
+    pub column: Option<Vec<ColumnBody>>,
+    /// Where to write the column as the lift starts (a LIGGGHTS dump, `column.rs`).
+    pub column_out: Option<PathBuf>,
 }
 
 /// The finished lift.
@@ -241,6 +250,7 @@ pub fn run_lift(
             sink: options.frames.take(),
         },
         options.cancel,
+        (options.column.take(), options.column_out.as_deref()),
         progress,
     );
     match (result, writer) {
@@ -279,6 +289,7 @@ fn simulate(
     cylinder: usize,
     recorder: &mut Recorder<'_, '_>,
     cancel: Option<&AtomicBool>,
+    (column, column_out): (Option<Vec<ColumnBody>>, Option<&std::path::Path>),
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Vec<f32>, Vec<PhaseMark>), RunError> {
     let p = &preset.preset;
@@ -334,6 +345,31 @@ fn simulate(
         start_s: 0.0,
         start_step: 0,
     }];
+    if let Some(column) = column {
+        // A column given: its clumps at rest where the file has them, and the run goes on as after a fill.
+        for body in &column {
+            let mp = unit.scaled(body.scale);
+            let radii: Vec<f64> = radii_ref.iter().map(|r| r * body.scale).collect();
+            world.add_body(&BodySpec {
+                mass_properties: &mp,
+                radii_m: &radii,
+                density_kg_m3: p.materials.coal.density_kg_m3,
+                material: 0,
+                position: body.position_m,
+                orientation: body.orientation,
+                velocity: DVec3::ZERO,
+                omega: DVec3::ZERO,
+                tag: 0,
+            });
+            scales.push(body.scale as f32);
+        }
+        phase = Phase::Settle;
+        phases = vec![PhaseMark {
+            phase,
+            start_s: 0.0,
+            start_step: 0,
+        }];
+    }
     let mut lift_start_z = 0.0;
     let mut next_frame = 0.0;
     let mut ke_per_clump = 0.0;
@@ -451,6 +487,9 @@ fn simulate(
                     if t - phase_start >= p.stop.settle_min_s
                         && (at_rest || t - phase_start >= p.stop.settle_max_s) =>
                 {
+                    if let Some(path) = column_out {
+                        write_column(path, world, t)?;
+                    }
                     lift_start_z = cylinder_base_z(world, cylinder);
                     world.walls[cylinder].velocity_m_s =
                         DVec3::new(0.0, 0.0, p.cylinder.lift_speed_m_s);

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod campaign;
+pub mod column;
 pub mod events;
 pub mod export_liggghts;
 pub mod fill;

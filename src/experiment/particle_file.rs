@@ -159,8 +159,30 @@ pub fn read_dump<R: BufRead>(
     reader: R,
     file: &str,
 ) -> Result<Vec<([f64; 3], f64)>, ParticleFileError> {
+    Ok(read_dump_atoms(reader, file)?
+        .into_iter()
+        .map(|a| (a.centre, a.radius))
+        .collect())
+}
+
+/// One atom of a dump.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DumpAtom {
+    /// The `id` column, when the dump has one.
+    pub id: Option<u64>,
+    /// Centre, file units.
+    pub centre: [f64; 3],
+    /// Radius, file units.
+    pub radius: f64,
+}
+
+/// Reads the last snapshot of a LAMMPS/LIGGGHTS text dump, with the atoms' ids where the dump has them.
+pub fn read_dump_atoms<R: BufRead>(
+    reader: R,
+    file: &str,
+) -> Result<Vec<DumpAtom>, ParticleFileError> {
     let mut lines = numbered_lines(reader, file);
-    let mut last: Option<Vec<([f64; 3], f64)>> = None;
+    let mut last: Option<Vec<DumpAtom>> = None;
     let mut line_no = 0;
     // Values follow an ITEM line (the timestep, the box bounds); right after an ATOMS block only
     // another ITEM line may follow.
@@ -227,6 +249,7 @@ pub fn read_dump<R: BufRead>(
             let col = |want: &str| names.iter().position(|c| *c == want);
             let (cx, cy, cz) = (col("x"), col("y"), col("z"));
             let cr = col("radius");
+            let cid = col("id");
             let (Some(cx), Some(cy), Some(cz), Some(cr)) = (cx, cy, cz, cr) else {
                 let missing: Vec<&str> = ["x", "y", "z", "radius"]
                     .into_iter()
@@ -271,7 +294,25 @@ pub fn read_dump<R: BufRead>(
                         format!("column {} ('radius'): {radius} (allowed: > 0)", cr + 1),
                     ));
                 }
-                spheres.push(([v(cx)?, v(cy)?, v(cz)?], radius));
+                let id = match cid {
+                    Some(c) => Some(cells[c].trim().parse::<u64>().map_err(|_| {
+                        bad(
+                            file,
+                            r,
+                            format!(
+                                "column {} ('id'): '{}' is not an atom id",
+                                c + 1,
+                                cells[c].trim()
+                            ),
+                        )
+                    })?),
+                    None => None,
+                };
+                spheres.push(DumpAtom {
+                    id,
+                    centre: [v(cx)?, v(cy)?, v(cz)?],
+                    radius,
+                });
             }
             last = Some(spheres);
             values_allowed = false;

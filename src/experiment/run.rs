@@ -105,6 +105,7 @@ pub fn run_and_measure(
         recording: None,
         cancel,
         frames: None,
+        ..Default::default()
     };
     run_and_measure_with(preset, out, threads, options, progress)
 }
@@ -124,6 +125,10 @@ pub fn run_and_measure_with(
         })?;
     }
     options.recording = out.map(|d| d.join("recording.rpr"));
+    if options.column_out.is_none() {
+        options.column_out = out.map(|d| d.join("column.dump"));
+    }
+    let column_out = options.column_out.clone();
     let outcome = run_lift(preset, options, progress)?;
     let spheres = frame_spheres(&outcome.final_frame(), &outcome.header);
     let heap = measure_heap(&spheres, &HeapImaging::of_recording(&outcome.header))?;
@@ -159,7 +164,12 @@ pub fn run_and_measure_with(
         band_m: paper_views.iter().map(|v| v.measurement.band).collect(),
         phases: outcome.phases.clone(),
         engine_phases_s: w.times.since(&PhaseTimes::default(), |d| d.as_secs_f64()),
-        files: outcome.recording.iter().cloned().collect(),
+        files: outcome
+            .recording
+            .iter()
+            .cloned()
+            .chain(column_out.filter(|p| p.is_file()))
+            .collect(),
     };
     if let Some(dir) = out {
         for v in &paper_views {

@@ -144,6 +144,7 @@ impl RunView {
                     recording: None,
                     cancel: Some(&jc.cancel),
                     frames: Some(&mut sink),
+                    ..Default::default()
                 };
                 run_and_measure_with(&loaded, None, 1, options, &mut |p| {
                     jc.send(RunEvent::Progress(p.clone()));
