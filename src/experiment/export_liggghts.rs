@@ -4,8 +4,12 @@
 //!
 //! What maps one to one: the materials (E = 2G(1 + ν)), restitution, static and rolling friction per pair,
 //! Hertz–Mindlin with history, the clump template as a `multisphere` type, the plate, the cylinder (a
-//! generated STL mesh moved at the lift speed), the factory's face, rate, speed and extrusion, the time
-//! step, and the phases (fill, settle until at rest, lift until clear, settle).
+//! generated STL mesh moved at the lift speed), the factory's face, rate, speed and extrusion (LIGGGHTS'
+//! `insert/stream`, which Repose's factory follows), the time step, and the phases with Repose's rules:
+//! the fill ends when every clump has crossed the face, each settle lasts its minimum and then until the
+//! kinetic energy per clump, translation and rotation (`ke/multisphere` + `erotate/multisphere`; thermo's
+//! `ke` is translation only), is below the preset's threshold, the lift runs until the rim clears the heap.
+//! With a column (`--column`), the deck creates that column's clumps at rest instead of filling.
 //!
 //! What does not: LIGGGHTS' `rolling_friction cdt` takes the *relative* angular velocity of the pair, the
 //! elastic normal force k_n δ_n and the lever arm R* (half a sphere's radius for two equal spheres; the
@@ -15,7 +19,8 @@
 //! lever arm the contact-to-centre-of-mass distance (the paper preset's), Repose's torque on a clump is
 //! larger again, by that distance over R*. The deck's header states the preset's lever arm. Sizes are drawn from
 //! five equal-number bins across [size_min, size_max] (LIGGGHTS takes a discrete distribution), and
-//! LIGGGHTS' insertion uses its own random numbers: the same seed is not the same fill. A preset's rolling
+//! LIGGGHTS' insertion uses its own random numbers: the same seed is not the same fill. The cylinder mesh
+//! counts a sphere touching two facets across their edge twice (`docs/physics.md` §6.3). A preset's rolling
 //! limiter or EPSD model have no counterpart in LIGGGHTS' cdt: the deck refuses them.
 
 use std::fmt::Write as _;
@@ -213,7 +218,9 @@ pub fn deck(
 # numbers.
 # The rolling friction passes unchanged into LIGGGHTS' cdt, which uses the relative angular velocity,
 # the elastic normal force and R*; the preset's CDT lever arm is "{lever_arm}" (see Repose's
-# src/experiment/export_liggghts.rs for what differs).
+# src/experiment/export_liggghts.rs for what differs). The phases follow Repose's rules; what cannot be
+# made equal (Monte Carlo clump mass properties, the faceted cylinder's edges, five size bins, an infinite
+# floor) is in Repose's docs/physics.md section 6.3.
 variable seed index {insert_seed}
 atom_style granular
 atom_modify map array sort 0 0
@@ -418,7 +425,8 @@ fn column_files(
             x.z + h,
             prime(seed, 2002 + k3),
         );
-        let _ = writeln!(unfix, "unfix ci{k}");
+        // Once the clumps exist their templates only cost time (about a third of every step here).
+        let _ = writeln!(unfix, "unfix ci{k}\nunfix cd{k}\nunfix ct{k}");
     }
     files.push((PathBuf::from("column.inc"), inc));
     files.push((PathBuf::from("column-unfix.inc"), unfix));
