@@ -4,12 +4,15 @@
 #
 #   bench/liggghts-parity/split.sh PRESET NAME SEEDS...
 #
-# For every seed: Repose's lift on LIGGGHTS' column (`repose run --column` on the `post/filled.dump` of
-# the LIGGGHTS deck that bench/liggghts-parity/heaps.sh ran for NAME and that seed), and LIGGGHTS' lift on
-# Repose's column (`repose run --out` writes `column.dump` as its lift starts; `repose export liggghts
-# --column` makes a deck that starts from it). Rows go to results/liggghts-parity/NAME-split/runs.csv
-# (code,seed,angle_deg,paper_views_deg,lift_start_s,end_s; code repose-lift-liggghts-fill or
-# liggghts-lift-repose-fill); seeds already there are skipped.
+# For every seed, a 2 x 2 design, lift code x fill code, every cell restarted the same way (the column
+# read back at rest, then the settle, lift and settle of the preset): Repose's lift on LIGGGHTS' column
+# (`repose run --column` on the `post/filled.dump` of the LIGGGHTS deck that bench/liggghts-parity/heaps.sh
+# ran for NAME and that seed) and on its own (`repose run --out` writes `column.dump` as its lift starts),
+# LIGGGHTS' lift on Repose's column and on its own (`repose export liggghts --column` makes a deck that
+# starts from a column). Rows go to results/liggghts-parity/NAME-split/runs.csv
+# (code,seed,angle_deg,paper_views_deg,lift_start_s,end_s; code repose-lift-liggghts-fill,
+# repose-lift-repose-fill, liggghts-lift-repose-fill or liggghts-lift-liggghts-fill); rows already there
+# are skipped.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/../.." && pwd)"
 preset="$1"; name="$2"; shift 2
@@ -30,13 +33,21 @@ for seed in "$@"; do
       | python3 "$here/bench/liggghts-parity/row.py")
     echo "$code,$seed,$row" >>"$csv"; echo "$name $code seed $seed: $row"
   fi
-  code=liggghts-lift-repose-fill
+  run="$work/$name-repose-column/seed-$seed"
+  [ -f "$run/column.dump" ] || "$bin" run --preset "$preset" "${physics[@]}" --seed "$seed" --threads 1 --out "$run" >/dev/null
+  code=repose-lift-repose-fill
   if ! grep -q "^$code,$seed," "$csv"; then
-    run="$work/$name-repose-column/seed-$seed"
-    deck="$work/$name-liggghts-on-repose/seed-$seed"
-    [ -f "$run/column.dump" ] || "$bin" run --preset "$preset" "${physics[@]}" --seed "$seed" --threads 1 --out "$run" >/dev/null
+    row=$("$bin" run --preset "$preset" "${physics[@]}" --seed "$seed" --threads 1 --column "$run/column.dump" --json \
+      | python3 "$here/bench/liggghts-parity/row.py")
+    echo "$code,$seed,$row" >>"$csv"; echo "$name $code seed $seed: $row"
+  fi
+  for fill in repose liggghts; do
+    code=liggghts-lift-$fill-fill
+    grep -q "^$code,$seed," "$csv" && continue
+    if [ "$fill" = repose ]; then column="$run/column.dump"; else column="$work/$name-liggghts/seed-$seed/post/filled.dump"; fi
+    deck="$work/$name-liggghts-on-$fill/seed-$seed"
     if [ ! -f "$deck/post/final.dump" ]; then
-      "$bin" export liggghts --preset "$preset" "${physics[@]}" --seed "$seed" --column "$run/column.dump" --out "$deck" >/dev/null
+      "$bin" export liggghts --preset "$preset" "${physics[@]}" --seed "$seed" --column "$column" --out "$deck" >/dev/null
       (cd "$deck" && stdbuf -o0 liggghts -in in.lift -log log.lammps >screen.txt 2>&1)
     fi
     lift=$(awk '/^variable tl equal [0-9]/ {print $NF}' "$deck/log.lammps" | tail -1)
@@ -44,5 +55,5 @@ for seed in "$@"; do
     row=$("$bin" measure "$deck/post/final.dump" --size-max-m "$size_max" --json \
       | python3 "$here/bench/liggghts-parity/row.py" "$lift" "$end")
     echo "$code,$seed,$row" >>"$csv"; echo "$name $code seed $seed: $row"
-  fi
+  done
 done
