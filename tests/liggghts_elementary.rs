@@ -346,3 +346,16 @@ fn a_clump_tipping_on_the_plate_agrees_with_liggghts() {
         );
     }
 }
+
+/// A lump dropped spinning onto another lying on the plate: the two roll on each other, so the clump–clump
+/// CDT (relative ω of the bodies) acts through a sustained contact, not only in a collision. Compared
+/// sample by sample for 30 ms, through the impact and the first rolling: from about 35 ms the upper lump
+/// chatters on the lower and the codes' 1e-3 differences in the lumps take different turns (with the
+/// paper's coal the upper lump then rolls off in one code and stays in the other), so where they come to
+/// rest is not compared.
+#[test]
+fn a_clump_rolling_on_a_clump_agrees_with_liggghts() {
+    for coal in COALS {
+        agrees(&format!("clump_on_clump-{coal}"), 0.03, (3e-2, 3e-2, 5e-2));
+    }
+}

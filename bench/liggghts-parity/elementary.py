@@ -126,6 +126,13 @@ def cases():
                          q=[1, 0, 0, 0]),
                     dict(kind="clump", x=[0.014, 0.004, 0.1], v=[-0.2, -0.05, 0.03], w=[-15, 5, 0],
                          q=clump_q)]),
+        "clump_on_clump": dict(
+            what="a 25 mm coal lump dropped spinning onto another lying on the steel plate: they roll on each "
+                 "other and on the plate until rolling friction stops them",
+            gravity=True, walls=["plate"], time=0.8,
+            bodies=[dict(kind="clump", x=[0, 0, 0.0105], v=[0, 0, 0], w=[0, 0, 0], q=[1, 0, 0, 0]),
+                    dict(kind="clump", x=[0.004, 0.002, 0.034], v=[-0.05, 0.02, -0.1], w=[3, -8, 2],
+                         q=clump_q)]),
         "clump_plate_tip": dict(
             what="a 25 mm coal lump dropped tilted and spinning onto the steel plate: it lands, tips and rolls",
             gravity=True, walls=["plate"], time=0.8,
