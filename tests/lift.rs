@@ -269,3 +269,29 @@ fn a_recording_measured_again_gives_the_runs_angle() {
     assert_ne!(doc["angle_deg"].as_f64(), Some(result.angle_deg));
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// The factory delivers the preset's rate: 100 clumps at 400 a second enter the world within 0.25 s, plus
+/// the time one batch takes to cross its slab (0.06 m at 2 m/s) and the run loop's check interval. The
+/// earlier factory, which drew one place a clump and let a blocked clump wait, took about five times as long,
+/// and that made the demo preset's heaps about 10° flatter than LIGGGHTS' (docs/physics.md §6.1).
+#[test]
+fn the_factory_keeps_its_rate() {
+    let preset = tiny(&[
+        "particles.count=100",
+        "stop.settle_max_s=0.3",
+        "stop.post_max_s=0.3",
+    ]);
+    let outcome = run_lift(&preset, LiftOptions::default(), &mut |_| {}).unwrap();
+    let settle = outcome
+        .phases
+        .iter()
+        .find(|p| p.phase == Phase::Settle)
+        .unwrap();
+    let allowed = 100.0 / 400.0 + 0.06 / 2.0 + 0.01;
+    assert!(
+        settle.start_s <= allowed,
+        "the fill of 100 clumps at 400/s ended at {:.3} s (allowed: {allowed:.3} s)",
+        settle.start_s
+    );
+    assert_eq!(outcome.world.bodies.len(), 100);
+}
