@@ -16,44 +16,19 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")/../.." && pwd)"
 preset="$1"; name="$2"; shift 2
-bin="${REPOSE_BIN:-$here/target/release/repose}"
-out="$here/results/liggghts-parity/$name-split"
-work="${WORK:-/tmp/repose-parity}"
-mkdir -p "$out"
-csv="$out/runs.csv"
-[ -f "$csv" ] || echo "code,seed,angle_deg,paper_views_deg,lift_start_s,end_s" >"$csv"
-physics=(--set contact.variant=liggghts --set contact.lever_arm=auto ${SETS:-})
-size_max=$(awk -F= '/^size_max_m/ {v = $2; sub(/^[ \t]+/, "", v); sub(/[ \t#].*/, "", v); print v}' "$preset")
+source "$here/bench/liggghts-parity/common.sh"
+open_results "$here/results/liggghts-parity/$name-split"
 for seed in "$@"; do
-  code=repose-lift-liggghts-fill
-  if ! grep -q "^$code,$seed," "$csv"; then
-    column="$work/$name-liggghts/seed-$seed/post/filled.dump"
-    [ -f "$column" ] || { echo "no LIGGGHTS column $column: run heaps.sh $name liggghts first" >&2; exit 1; }
-    row=$("$bin" run --preset "$preset" "${physics[@]}" --seed "$seed" --threads 1 --column "$column" --json \
-      | python3 "$here/bench/liggghts-parity/row.py")
-    echo "$code,$seed,$row" >>"$csv"; echo "$name $code seed $seed: $row"
-  fi
+  liggghts_column="$work/$name-liggghts/seed-$seed/post/filled.dump"
+  [ -f "$liggghts_column" ] || { echo "no LIGGGHTS column $liggghts_column: run heaps.sh $name liggghts first" >&2; exit 1; }
   run="$work/$name-repose-column/seed-$seed"
   [ -f "$run/column.dump" ] || "$bin" run --preset "$preset" "${physics[@]}" --seed "$seed" --threads 1 --out "$run" >/dev/null
-  code=repose-lift-repose-fill
-  if ! grep -q "^$code,$seed," "$csv"; then
-    row=$("$bin" run --preset "$preset" "${physics[@]}" --seed "$seed" --threads 1 --column "$run/column.dump" --json \
-      | python3 "$here/bench/liggghts-parity/row.py")
-    echo "$code,$seed,$row" >>"$csv"; echo "$name $code seed $seed: $row"
-  fi
-  for fill in repose liggghts; do
-    code=liggghts-lift-$fill-fill
-    grep -q "^$code,$seed," "$csv" && continue
-    if [ "$fill" = repose ]; then column="$run/column.dump"; else column="$work/$name-liggghts/seed-$seed/post/filled.dump"; fi
-    deck="$work/$name-liggghts-on-$fill/seed-$seed"
-    if [ ! -f "$deck/post/final.dump" ]; then
-      "$bin" export liggghts --preset "$preset" "${physics[@]}" --seed "$seed" --column "$column" --out "$deck" >/dev/null
-      (cd "$deck" && stdbuf -o0 liggghts -in in.lift -log log.lammps >screen.txt 2>&1)
-    fi
-    lift=$(awk '/^variable tl equal [0-9]/ {print $NF}' "$deck/log.lammps" | tail -1)
-    end=$(sed -n 's/.*FINAL .*time=\([0-9.e+-]*\).*/\1/p' "$deck/screen.txt" | tail -1)
-    row=$("$bin" measure "$deck/post/final.dump" --size-max-m "$size_max" --json \
-      | python3 "$here/bench/liggghts-parity/row.py" "$lift" "$end")
-    echo "$code,$seed,$row" >>"$csv"; echo "$name $code seed $seed: $row"
+  for fill in liggghts repose; do
+    if [ "$fill" = repose ]; then column="$run/column.dump"; else column="$liggghts_column"; fi
+    have "repose-lift-$fill-fill" "$seed" ||
+      record "repose-lift-$fill-fill" "$seed" "$(repose_row "$seed" --column "$column")"
+    have "liggghts-lift-$fill-fill" "$seed" ||
+      record "liggghts-lift-$fill-fill" "$seed" \
+        "$(liggghts_row "$work/$name-liggghts-on-$fill/seed-$seed" "$seed" --column "$column")"
   done
 done
