@@ -285,15 +285,16 @@ def body_state(atoms):
 
 def mesh_edge_probe(keep):
     """A sphere (R 8 mm) thrown radially at 0.4 m/s against the deck's 72-facet cylinder mesh at a facet's
-    centre, a quarter of the way to its edge, and at the edge between two facets, and against LIGGGHTS'
-    exact primitive cylinder: peak force, steps in contact, rebound speed. Written to
-    results/liggghts-parity/mesh-edges.txt."""
+    centre, a quarter of the way to its edge, and at the edge between two facets, at a facet centre of a
+    720-facet mesh, and against LIGGGHTS' exact primitive cylinder: peak force, steps in contact, rebound
+    speed. Written to results/liggghts-parity/mesh-edges.txt."""
     lines = ["# bench/liggghts-parity/elementary.py: a coal sphere (R 8 mm) thrown radially at 0.4 m/s at the",
              "# inside of the steel cylinder (R 65 mm), no gravity, LIGGGHTS-PUBLIC 3.8",
              "coal,wall,hit,peak_force_n,contact_steps,rebound_over_impact"]
     for coal, g in COALS.items():
         dt = 0.2 * rayleigh_dt(0.008, g, NU_COAL, RHO_COAL)
-        for wall, hit_deg in (("primitive", 0.0), ("mesh72", 2.5), ("mesh72", 1.25), ("mesh72", 0.0)):
+        for wall, hit_deg in (("primitive", 0.0), ("mesh72", 2.5), ("mesh72", 1.25), ("mesh72", 0.0),
+                              ("mesh720", 0.25)):
             folder = os.path.join(keep, f"edge-{coal}-{wall}-{hit_deg}") if keep else tempfile.mkdtemp(prefix="lgt-")
             os.makedirs(folder, exist_ok=True)
             a = math.radians(hit_deg)
@@ -302,8 +303,8 @@ def mesh_edge_probe(keep):
                     "communicate single vel yes", "units si",
                     "region box block -0.3 0.3 -0.3 0.3 -0.05 0.5 units box", "create_box 2 box",
                     "neighbor 0.002 bin", "neigh_modify delay 0", materials(g), f"timestep {dt:e}"]
-            if wall == "mesh72":
-                cylinder_stl(os.path.join(folder, "cyl.stl"), CYL_R, 0.39, 0.0)
+            if wall.startswith("mesh"):
+                cylinder_stl(os.path.join(folder, "cyl.stl"), CYL_R, 0.39, 0.0, segments=int(wall[4:]))
                 deck += ["fix cyl all mesh/surface file cyl.stl type 2 curvature_tolerant yes",
                          "fix w all wall/gran model hertz tangential history rolling_friction cdt mesh n_meshes 1 meshes cyl"]
             else:
@@ -322,8 +323,10 @@ def mesh_edge_probe(keep):
             forces = [math.hypot(at[0]["fx"], at[0]["fy"]) for _, at in frames]
             end = frames[-1][1][0]
             rebound = -(end["vx"] * math.cos(a) + end["vy"] * math.sin(a)) / 0.4
-            where = "primitive" if wall == "primitive" else ("facet centre" if hit_deg == 2.5 else
-                                                             "quarter facet" if hit_deg == 1.25 else "edge")
+            facet_deg = 360.0 / int(wall[4:]) if wall.startswith("mesh") else 0.0
+            where = ("primitive" if wall == "primitive" else
+                     "facet centre" if abs(hit_deg - facet_deg / 2) < 1e-9 else
+                     "quarter facet" if abs(hit_deg - facet_deg / 4) < 1e-9 else "edge")
             lines.append(f"{coal},{wall},{where},{max(forces):.4f},{sum(f > 0 for f in forces)},{rebound:.4f}")
     path = os.path.join(REPO, "results", "liggghts-parity", "mesh-edges.txt")
     os.makedirs(os.path.dirname(path), exist_ok=True)
