@@ -2,6 +2,7 @@
 
 mod analyze;
 mod bench;
+mod calibrate;
 mod doe;
 mod export;
 mod friction;
@@ -56,6 +57,8 @@ pub enum Command {
     Doe(doe::DoeArgs),
     /// Replicate runs at given parameters against measured angles.
     Validate(validate::ValidateArgs),
+    /// Sequential calibration of one parameter to a measured angle, to a tolerance.
+    Calibrate(calibrate::CalibrateArgs),
     /// A design's campaign as a Slurm job array (one shard per task) and a merge job.
     Slurm(slurm::SlurmArgs),
     /// A preset's lift for another code (`repose export liggghts`).
@@ -106,6 +109,7 @@ pub fn run(command: Command) -> anyhow::Result<i32> {
         Command::Tilt(args) => tilt::run(args),
         Command::Doe(args) => doe::run(args),
         Command::Validate(args) => validate::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
         Command::Slurm(args) => slurm::run(args),
         Command::Export(args) => export::run(args),
         Command::Gui(args) => gui::run(args),

@@ -21,11 +21,11 @@ pub struct Dataset {
 }
 
 /// Columns that are never factors when factors are not named.
-const NOT_FACTORS: &[&str] = &["run", "index", "replicate", "seed"];
+const NOT_FACTORS: &[&str] = &["run", "index", "replicate", "round", "seed"];
 
 impl Dataset {
     /// Reads a CSV with a header; factors are `factors` or every numeric column that is not the response,
-    /// not run/index/replicate/seed, not a per-flank angle or scatter (`angle_*`, `flank_*`), not the
+    /// not run/index/replicate/round/seed, not a per-flank angle or scatter (`angle_*`, `flank_*`), not the
     /// paper-view angle (`paper_*`) and not an end-of-run record (`final_*`).
     pub fn from_csv(
         path: &Path,

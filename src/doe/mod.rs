@@ -11,6 +11,7 @@ pub mod friction;
 pub mod noise;
 pub mod regression;
 pub mod replicates;
+pub mod sequential;
 pub mod solve;
 pub mod surface;
 

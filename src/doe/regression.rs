@@ -256,6 +256,23 @@ impl Regression {
         (mean, var.max(0.0).sqrt())
     }
 
+    /// The regressor row of factor values `x` (intercept, factors, products, squares; no block terms).
+    pub fn regressor(&self, x: &[f64]) -> DVector<f64> {
+        let mut r = row(x, self.set);
+        r.extend(std::iter::repeat_n(0.0, self.block_terms));
+        DVector::from_vec(r)
+    }
+
+    /// (XᵀX)⁻¹ of the fit: the coefficients' covariance divided by σ̂².
+    pub fn cov_unscaled(&self) -> &DMatrix<f64> {
+        &self.cov_unscaled
+    }
+
+    /// The terms this regression was fitted with.
+    pub fn term_set(&self) -> TermSet {
+        self.set
+    }
+
     /// Factor names in model order.
     pub fn factors(&self) -> &[String] {
         &self.factors

@@ -1,6 +1,7 @@
 //! Experiments built on the engine: the cylinder lift, impacts, the verification suite, the benchmark bed.
 
 pub mod bench;
+pub mod calibration;
 pub mod campaign;
 pub mod column;
 pub mod events;
