@@ -232,3 +232,89 @@ fn cpu_check_uses_no_avx_instruction() {
         assert!(vex.is_empty(), "AVX instructions in {function}: {vex:?}");
     }
 }
+
+/// `repose calibrate` on a 12-clump demo lift: four lifts within the budget, every one in runs.csv, the
+/// stop in calibration.json; bad settings exit 2 and write nothing.
+#[test]
+fn calibrate_runs_a_tiny_calibration_and_refuses_bad_settings() {
+    let dir = std::env::temp_dir().join(format!("repose-cli-calibrate-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let out_dir = dir.join("cal");
+    let out_arg = out_dir.display().to_string();
+    let common = [
+        "calibrate",
+        "--preset",
+        "presets/demo-fast.toml",
+        "--set",
+        "particles.count=12",
+        "--set",
+        "cylinder.height_m=0.2",
+        "--set",
+        "imaging.band_low_m=0.004",
+        "--name",
+        "A",
+        "--target",
+        "20",
+        "--target-sd",
+        "1",
+        "--target-n",
+        "3",
+        "--max-lifts",
+        "4",
+        "--jobs",
+        "2",
+        "--threads",
+        "2",
+        "--out",
+        &out_arg,
+    ];
+    let with = |extra: &[&str]| {
+        let mut a: Vec<&str> = common.to_vec();
+        a.extend_from_slice(extra);
+        repose(&a)
+    };
+    let bad = with(&[
+        "--factor",
+        "interactions.coal_coal.rolling_friction=0.01:0.05",
+        "--tolerance",
+        "0",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("tolerance"));
+    let bad_key = with(&[
+        "--factor",
+        "interactions.coal_coal.nonsense=0.01:0.05",
+        "--tolerance",
+        "0.001",
+    ]);
+    assert_eq!(bad_key.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad_key.stderr).contains("nonsense"));
+    assert!(
+        !out_dir.exists(),
+        "refused settings wrote {}",
+        out_dir.display()
+    );
+    let out = with(&[
+        "--factor",
+        "interactions.coal_coal.rolling_friction=0.01:0.05",
+        "--tolerance",
+        "0.001",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = json(&out);
+    assert_eq!(report["lifts"], 4);
+    assert!(report["stop"]["reason"].is_string(), "{report}");
+    let runs = std::fs::read_to_string(out_dir.join("runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 5, "{runs}");
+    assert!(runs.starts_with("run,replicate,round,A,angle_deg"));
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("calibration.json")).unwrap())
+            .unwrap();
+    assert_eq!(saved["stop"], report["stop"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
