@@ -294,6 +294,7 @@ fn an_invalid_value_blocks_every_run_and_says_which() {
         ("Run", "Run lift"),
         ("Validate", "Run replicates"),
         ("Design", "Run campaign"),
+        ("Calibrate", "Start calibration"),
         ("Friction", "Virtual tilt test"),
     ] {
         open(&mut h, view);
@@ -625,4 +626,94 @@ fn text_that_is_not_a_number_is_named_not_swallowed() {
             .is_some(),
         "the refusal is said beside the field"
     );
+}
+
+/// Replaces the text of the field labelled `label`.
+fn retype(h: &mut Harness<'static, App>, label: &str, text: &str) {
+    h.get_by_label(label).focus();
+    h.run();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.run();
+    h.get_by_label(label).type_text(text);
+    h.run();
+}
+
+#[test]
+fn calibrate_runs_the_loaded_preset_stops_resumes_and_applies() {
+    let out = std::env::temp_dir().join(format!("repose-gui-calibrate-{}", std::process::id()));
+    std::fs::remove_dir_all(&out).ok();
+    let mut h = harness();
+    tiny_demo(&mut h);
+    h.state_mut().calibrate.out = out.clone();
+    open(&mut h, "Calibrate");
+    retype(&mut h, "low", "0.01");
+    retype(&mut h, "high", "0.05");
+    retype(&mut h, "target angle (°)", "20");
+    retype(&mut h, "lift budget", "abc");
+    h.get_by_label("Start calibration").click();
+    h.run_steps(2);
+    assert!(
+        h.query_all_by_label_contains("lift budget: \"abc\" is not a number")
+            .next()
+            .is_some(),
+        "a bad field is named"
+    );
+    assert!(!h.state().calibrate.running() && !out.exists());
+    retype(&mut h, "lift budget", "8");
+    retype(&mut h, "lifts at once", "2");
+    h.get_by_label("Start calibration").click();
+    h.run_steps(2);
+    step_until(
+        &mut h,
+        Duration::from_secs(120),
+        "no lift finished",
+        |a| !a.calibrate.lifts.is_empty(),
+        |_| {},
+    );
+    h.get_by_label("Stop calibration").click();
+    step_until(
+        &mut h,
+        Duration::from_secs(20),
+        "the calibration did not stop",
+        |a| !a.calibrate.running(),
+        |_| {},
+    );
+    h.run_steps(2);
+    assert!(
+        h.query_all_by_label_contains("stopped on request")
+            .next()
+            .is_some(),
+        "the stop is said"
+    );
+    let kept = h.state().calibrate.lifts.len();
+    assert!(kept < 8, "{kept} lifts before the stop");
+    // Calibrate again on the same folder is refused with what to do; Resume carries on to the end.
+    h.get_by_label("Start calibration").click();
+    h.run_steps(2);
+    assert!(
+        h.query_all_by_label_contains("Resume carries that calibration on")
+            .next()
+            .is_some()
+    );
+    h.get_by_label("Resume").click();
+    h.run_steps(2);
+    step_until(
+        &mut h,
+        Duration::from_secs(180),
+        "the resumed calibration did not finish",
+        |a| !a.calibrate.running() && a.calibrate.report.is_some(),
+        |_| {},
+    );
+    h.run_steps(2);
+    let report = h.state().calibrate.report.clone().unwrap();
+    assert!(report.stop.is_some());
+    let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(csv.lines().count(), report.lifts + 1, "every lift is kept");
+    assert!(h.state().calibrate.lifts.len() == report.lifts);
+    if let Some(x) = report.solution() {
+        h.get_by_label("Apply to the preset").click();
+        h.run_steps(2);
+        assert_eq!(h.state().preset.interactions.coal_coal.rolling_friction, x);
+    }
+    std::fs::remove_dir_all(&out).ok();
 }

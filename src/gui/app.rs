@@ -8,6 +8,7 @@ use eframe::egui;
 use serde::{Deserialize, Serialize};
 
 use super::LaunchOptions;
+use super::calibrate::CalibrateView;
 use super::design::DesignView;
 use super::friction::FrictionView;
 use super::params::ParamsView;
@@ -50,6 +51,8 @@ pub enum View {
     Silhouettes,
     /// The design, its runs and analysis.
     Design,
+    /// The sequential calibration of one parameter.
+    Calibrate,
     /// Static friction.
     Friction,
     /// A heap photograph.
@@ -62,12 +65,13 @@ pub enum View {
 
 impl View {
     /// All views in tab order.
-    pub const ALL: [View; 9] = [
+    pub const ALL: [View; 10] = [
         View::Start,
         View::Parameters,
         View::Run,
         View::Silhouettes,
         View::Design,
+        View::Calibrate,
         View::Friction,
         View::Photo,
         View::Validate,
@@ -82,6 +86,7 @@ impl View {
             View::Run => "Run",
             View::Silhouettes => "Silhouettes",
             View::Design => "Design",
+            View::Calibrate => "Calibrate",
             View::Friction => "Friction",
             View::Photo => "Photo",
             View::Validate => "Validate",
@@ -158,6 +163,8 @@ pub struct App {
     pub silhouettes: SilhouettesView,
     /// See [`DesignView`].
     pub design: DesignView,
+    /// See [`CalibrateView`].
+    pub calibrate: CalibrateView,
     /// See [`FrictionView`].
     pub friction: FrictionView,
     /// See [`PhotoView`].
@@ -219,6 +226,7 @@ impl App {
             run: RunView::default(),
             silhouettes: SilhouettesView::default(),
             design,
+            calibrate: CalibrateView::default(),
             friction: FrictionView::default(),
             photo: PhotoView::default(),
             validate: ValidateView::default(),
@@ -406,6 +414,7 @@ impl App {
         self.last_frame = Some(now);
         self.run.poll();
         self.design.poll();
+        self.calibrate.poll();
         self.friction.poll();
         self.validate.poll();
         let dropped: Vec<PathBuf> = ui.ctx().input(|i| {
@@ -467,6 +476,10 @@ impl App {
                         self.ctx.clone(),
                     )
                 }
+                View::Calibrate => {
+                    let preset = self.runnable_preset();
+                    self.calibrate.ui(ui, &preset, self.ctx.clone())
+                }
                 View::Friction => {
                     let preset = self.runnable_preset();
                     self.friction.ui(
@@ -489,6 +502,9 @@ impl App {
         }
         if let Some(sets) = self.design.pending_apply.take() {
             self.design.apply_message = Some(self.apply(&sets));
+        }
+        if let Some(sets) = self.calibrate.pending_apply.take() {
+            self.calibrate.apply_message = Some(self.apply(&sets));
         }
         self.confirm_ui(ui);
         self.script_step(ui);

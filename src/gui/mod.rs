@@ -1,6 +1,7 @@
 //! The desktop workbench: one module per view; every number comes from the same library calls as the CLI.
 
 mod app;
+mod calibrate;
 mod design;
 mod friction;
 mod jobs;
