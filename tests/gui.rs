@@ -715,5 +715,19 @@ fn calibrate_runs_the_loaded_preset_stops_resumes_and_applies() {
         h.run_steps(2);
         assert_eq!(h.state().preset.interactions.coal_coal.rolling_friction, x);
     }
+    // Another session opens the folder and shows the same calibration without running a lift.
+    let mut again = harness();
+    again.state_mut().calibrate.out = out.clone();
+    open(&mut again, "Calibrate");
+    again.get_by_label("Open").click();
+    again.run_steps(2);
+    assert!(!again.state().calibrate.running());
+    assert_eq!(again.state().calibrate.lifts.len(), report.lifts);
+    assert_eq!(again.state().calibrate.rounds, report.rounds);
+    let words = report.stop_words.clone().unwrap();
+    assert!(
+        again.query_all_by_label_contains(&words).next().is_some(),
+        "{words}"
+    );
     std::fs::remove_dir_all(&out).ok();
 }

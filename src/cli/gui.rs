@@ -20,6 +20,9 @@ pub struct GuiArgs {
     /// wall time and the frame rate, exit; compare with `repose run --threads 1` (the app's lift thread).
     #[arg(long)]
     time_lift: bool,
+    /// Open on the Calibrate view showing the calibration in DIR (its runs.csv and calibration.json).
+    #[arg(long, value_name = "DIR")]
+    calibration: Option<PathBuf>,
 }
 
 /// Runs the app.
@@ -30,6 +33,7 @@ pub fn run(a: GuiArgs) -> anyhow::Result<i32> {
         fps_seconds: a.fps_seconds,
         fps_orbit: a.fps_orbit,
         time_lift: a.time_lift,
+        calibration: a.calibration,
     };
     match repose::gui::run_app(options) {
         Ok(()) => Ok(0),

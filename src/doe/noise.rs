@@ -7,7 +7,7 @@
 //! replicates needed for a 95 % half-width h of the mean angle are the least n with
 //! t(0.975, n − 1) · s / √n ≤ h, s the between-heap SD (n ≥ 2).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use super::DoeError;
@@ -26,7 +26,7 @@ pub struct HeapSample {
 }
 
 /// The noise budget.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NoiseBudget {
     /// Heaps.
     pub heaps: usize,

@@ -12,14 +12,14 @@
 
 use std::collections::BTreeMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::DoeError;
 use super::analysis::Dataset;
 use super::regression::Regression;
 
 /// A confidence interval for the solved factor.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Interval {
     /// The solved factor.
     pub factor: String,
@@ -30,7 +30,7 @@ pub struct Interval {
     /// Confidence level.
     pub confidence: f64,
     /// "fieller": how `low` and `high` were found.
-    pub method: &'static str,
+    pub method: String,
     /// Delta-method standard error of the solved value.
     pub delta_se: f64,
     /// Lower end of the delta-method interval.
@@ -154,7 +154,7 @@ pub fn solve(
             low,
             high,
             confidence,
-            method: "fieller",
+            method: "fieller".into(),
             delta_se,
             delta_low: root - tc * delta_se,
             delta_high: root + tc * delta_se,

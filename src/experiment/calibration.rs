@@ -310,7 +310,7 @@ fn write_lifts(path: &Path, factor: &str, rows: &[LiftRow]) -> Result<(), Calibr
 }
 
 /// The validation heaps at the solution.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Validation {
     /// The factor's value they ran at.
     pub x: f64,
@@ -326,7 +326,7 @@ pub struct Validation {
 }
 
 /// `DIR/calibration.json`: what was asked, every round's fit, where it stands and why it stopped.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     /// The settings.
     pub settings: Settings,
@@ -472,6 +472,15 @@ fn run_lifts(
     Ok(!cancelled())
 }
 
+/// Reads `out/calibration.json`.
+pub fn read_report(out: &Path) -> Result<Report, CalibrationError> {
+    let path = out.join("calibration.json");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| CalibrationError::Io(format!("{}: cannot read: {e}", path.display())))?;
+    serde_json::from_str(&text)
+        .map_err(|e| CalibrationError::Io(format!("{}: not a calibration: {e}", path.display())))
+}
+
 fn write_report(out: &Path, report: &Report) -> Result<(), CalibrationError> {
     let path = out.join("calibration.json");
     let text = serde_json::to_string_pretty(report)
@@ -482,24 +491,16 @@ fn write_report(out: &Path, report: &Report) -> Result<(), CalibrationError> {
 
 /// Refuses to resume a calibration made with other settings (a larger lift budget is allowed).
 fn check_resumable(out: &Path, s: &Settings, base_seed: u64) -> Result<(), CalibrationError> {
-    let path = out.join("calibration.json");
-    let Ok(text) = std::fs::read_to_string(&path) else {
+    if !out.join("calibration.json").exists() {
         return Ok(());
-    };
-    /// The part of calibration.json a resume must agree with.
-    #[derive(Deserialize)]
-    struct Asked {
-        settings: Settings,
-        base_seed: u64,
     }
-    let old: Asked = serde_json::from_str(&text)
-        .map_err(|e| CalibrationError::Io(format!("{}: cannot read: {e}", path.display())))?;
+    let old = read_report(out)?;
     let mut same = old.settings.clone();
     same.max_lifts = s.max_lifts;
     if same != *s || old.base_seed != base_seed {
         return Err(CalibrationError::BadInput(format!(
             "{} was made with other settings or another seed ({:?}, seed {}); resume with the same ones (only the lift budget may change) or choose another output folder",
-            path.display(),
+            out.join("calibration.json").display(),
             old.settings,
             old.base_seed
         )));

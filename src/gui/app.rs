@@ -260,6 +260,12 @@ impl App {
                 started: Instant::now(),
             });
         }
+        if let Some(dir) = app.launch.calibration.clone() {
+            app.calibrate.open(&dir);
+            if app.launch.screenshot_dir.is_none() {
+                app.state.view = View::Calibrate;
+            }
+        }
         app
     }
 

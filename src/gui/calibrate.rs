@@ -11,7 +11,8 @@ use super::jobs::Job;
 use super::plot_export::{self, ExportMessage};
 use crate::doe::sequential::{Observation, RoundFit, Settings, fit};
 use crate::experiment::calibration::{
-    CalibrationEvent, LiftRow, PresetLift, Report, RunOptions, read_lifts, run_calibration,
+    CalibrationEvent, LiftRow, PresetLift, Report, RunOptions, read_lifts, read_report,
+    run_calibration,
 };
 use crate::experiment::preset::LoadedPreset;
 
@@ -180,6 +181,44 @@ impl CalibrateView {
         Ok((s, key, jobs, validate))
     }
 
+    /// Shows the calibration in `dir` (its settings in the form, its lifts, rounds and stop) without
+    /// running anything.
+    pub fn open(&mut self, dir: &std::path::Path) {
+        self.error = None;
+        let opened = read_report(dir).and_then(|r| {
+            let lifts = read_lifts(&dir.join("runs.csv"), &r.settings.factor)?;
+            Ok((r, lifts))
+        });
+        match opened {
+            Ok((r, lifts)) => {
+                let s = &r.settings;
+                self.form = Form {
+                    key: r.key.clone().unwrap_or_else(|| s.factor.clone()),
+                    low: s.low.to_string(),
+                    high: s.high.to_string(),
+                    target: s.target_deg.to_string(),
+                    target_sd: s.target_sd_deg.to_string(),
+                    target_n: s.target_tests.to_string(),
+                    tolerance: s.tolerance.to_string(),
+                    max_lifts: s.max_lifts.to_string(),
+                    jobs: s.batch.to_string(),
+                    validate: r
+                        .validation
+                        .as_ref()
+                        .map_or(0, |v| v.angles_deg.len())
+                        .to_string(),
+                };
+                self.out = dir.to_path_buf();
+                self.settings = Some(s.clone());
+                self.rounds = r.rounds.clone();
+                self.lifts = lifts;
+                self.report = Some(r);
+                self.curve_lifts = usize::MAX;
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
     fn start(&mut self, preset: &LoadedPreset, resume: bool, ctx: Option<egui::Context>) {
         self.error = None;
         self.report = None;
@@ -314,6 +353,14 @@ impl CalibrateView {
                 && let Ok(p) = preset
             {
                 self.start(&p.clone(), true, ctx.clone());
+            }
+            if ui
+                .add_enabled(!running, egui::Button::new("Open"))
+                .on_hover_text("show the calibration in the folder (its settings, lifts and fits) without running anything")
+                .clicked()
+            {
+                let dir = self.out.clone();
+                self.open(&dir);
             }
             if running
                 && ui
