@@ -26,6 +26,7 @@ enum Event {
 /// The form, as typed (text fields so that a half-typed number is named, not swallowed).
 struct Form {
     key: String,
+    name: String,
     low: String,
     high: String,
     target: String,
@@ -41,6 +42,7 @@ impl Default for Form {
     fn default() -> Self {
         Self {
             key: "interactions.coal_coal.rolling_friction".into(),
+            name: "A".into(),
             low: "0.005".into(),
             high: "0.1".into(),
             target: "31.47".into(),
@@ -163,7 +165,11 @@ impl CalibrateView {
         }
         let key = f.key.trim().to_string();
         let s = Settings {
-            factor: key.rsplit('.').next().unwrap_or(&key).to_string(),
+            factor: if f.name.trim().is_empty() {
+                key.clone()
+            } else {
+                f.name.trim().to_string()
+            },
             low,
             high,
             levels: 9,
@@ -194,6 +200,7 @@ impl CalibrateView {
                 let s = &r.settings;
                 self.form = Form {
                     key: r.key.clone().unwrap_or_else(|| s.factor.clone()),
+                    name: s.factor.clone(),
                     low: s.low.to_string(),
                     high: s.high.to_string(),
                     target: s.target_deg.to_string(),
@@ -310,6 +317,7 @@ impl CalibrateView {
         let f = &mut self.form;
         ui.horizontal_wrapped(|ui| {
             field(ui, "factor key", &mut f.key, 260.0);
+            field(ui, "name", &mut f.name, 40.0);
             field(ui, "low", &mut f.low, 60.0);
             field(ui, "high", &mut f.high, 60.0);
             field(ui, "tolerance ±", &mut f.tolerance, 60.0);
