@@ -318,3 +318,90 @@ fn calibrate_runs_a_tiny_calibration_and_refuses_bad_settings() {
     assert_eq!(saved["stop"], report["stop"]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A calibration killed for real (SIGKILL) after two lifts and resumed writes the same runs.csv as one that
+/// ran through: no lift lost, none repeated, the same choices.
+#[test]
+fn a_killed_calibration_resumes_to_the_same_runs() {
+    let dir =
+        std::env::temp_dir().join(format!("repose-cli-calibrate-kill-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let args = |out: &std::path::Path| -> Vec<String> {
+        [
+            "calibrate",
+            "--preset",
+            "presets/demo-fast.toml",
+            "--set",
+            "particles.count=12",
+            "--set",
+            "cylinder.height_m=0.2",
+            "--set",
+            "imaging.band_low_m=0.004",
+            "--factor",
+            "interactions.coal_coal.rolling_friction=0.01:0.05",
+            "--name",
+            "A",
+            "--target",
+            "20",
+            "--tolerance",
+            "0.0001",
+            "--max-lifts",
+            "12",
+            "--jobs",
+            "2",
+            "--threads",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let whole = dir.join("whole");
+    let a: Vec<String> = args(&whole);
+    let done = repose(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let cut = dir.join("cut");
+    let csv = cut.join("runs.csv");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_repose"))
+        .args(args(&cut))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(start.elapsed().as_secs() < 120, "no lifts finished");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL: no chance to clean up
+    child.wait().unwrap();
+    let at_kill = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+    let total = std::fs::read_to_string(whole.join("runs.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert!(
+        at_kill >= 2 && at_kill < total,
+        "{at_kill} of {total} lifts at the kill"
+    );
+    let mut resume = args(&cut);
+    resume.push("--resume".into());
+    let resumed = repose(&resume.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(whole.join("runs.csv")).unwrap(),
+        std::fs::read_to_string(&csv).unwrap()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
