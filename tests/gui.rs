@@ -97,6 +97,21 @@ fn unsaved_edits_are_not_discarded_without_asking() {
         h.state().preset.interactions.coal_coal.rolling_friction,
         0.02
     );
+    // The question is modal: a click beside it reaches no tab and only dismisses it, keeping the edits.
+    h.get_by_label("Run").click();
+    h.run();
+    assert_eq!(
+        h.state().state.view,
+        View::Presets,
+        "the dialog blocks the tabs"
+    );
+    assert!(h.query_by_label("Discard edits").is_none());
+    assert_eq!(
+        h.state().preset.interactions.coal_coal.rolling_friction,
+        0.02
+    );
+    h.get_by_label("Demo preset").click();
+    h.run();
     h.get_by_label("Keep editing").click();
     h.run();
     assert_eq!(

@@ -175,6 +175,9 @@ pub struct App {
     pub presets: PresetsView,
     /// A pending confirmation.
     pub confirm: Option<Confirm>,
+    /// The frame the pending confirmation was first shown in (the click that asked for it must not
+    /// also dismiss it).
+    confirm_shown_at: Option<u64>,
     /// Repaint context for background jobs (None in tests).
     pub ctx: Option<egui::Context>,
     launch: LaunchOptions,
@@ -232,6 +235,7 @@ impl App {
             validate: ValidateView::default(),
             presets: PresetsView::default(),
             confirm: None,
+            confirm_shown_at: None,
             ctx,
             launch,
             script: None,
@@ -523,23 +527,30 @@ impl App {
 
     fn confirm_ui(&mut self, ui: &mut egui::Ui) {
         let Some(Confirm::ReplacePreset(_, _)) = &self.confirm else {
+            self.confirm_shown_at = None;
             return;
         };
+        let frame = ui.ctx().cumulative_frame_nr();
+        let first_frame = *self.confirm_shown_at.get_or_insert(frame) == frame;
         let mut answer = None;
-        egui::Window::new("Discard unsaved edits?")
-            .collapsible(false)
-            .resizable(false)
-            .show(ui.ctx(), |ui| {
-                ui.label("The preset has edits that are not saved. Replace it anyway?");
-                ui.horizontal(|ui| {
-                    if ui.button("Discard edits").clicked() {
-                        answer = Some(true);
-                    }
-                    if ui.button("Keep editing").clicked() {
-                        answer = Some(false);
-                    }
-                });
+        // A modal: the rest of the app takes no clicks until it is answered (a click meant for a
+        // button under a floating window would otherwise land on the window, or the other way round).
+        let shown = egui::Modal::new(egui::Id::new("discard-unsaved-edits")).show(ui.ctx(), |ui| {
+            ui.heading("Discard unsaved edits?");
+            ui.label("The preset has edits that are not saved. Replace it anyway?");
+            ui.horizontal(|ui| {
+                if ui.button("Discard edits").clicked() {
+                    answer = Some(true);
+                }
+                if ui.button("Keep editing").clicked() {
+                    answer = Some(false);
+                }
             });
+        });
+        // Escape or a click on the backdrop keeps the edits.
+        if answer.is_none() && !first_frame && shown.should_close() {
+            answer = Some(false);
+        }
         match answer {
             Some(true) => {
                 if let Some(Confirm::ReplacePreset(text, origin)) = self.confirm.take() {
