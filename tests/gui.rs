@@ -746,3 +746,20 @@ fn calibrate_runs_the_loaded_preset_stops_resumes_and_applies() {
     );
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn a_preset_saved_under_a_relative_name_is_remembered_and_named_in_full() {
+    let name = format!("target/repose-gui-save-{}.toml", std::process::id());
+    let mut h = harness();
+    open(&mut h, "Presets");
+    h.state_mut().presets.save_field.text = name.clone();
+    h.get_by_label("Save as").click();
+    h.run();
+    let full = std::fs::canonicalize(&name).unwrap();
+    let recent = h.state().state.recent.first().cloned().unwrap();
+    assert!(recent.is_absolute(), "{}", recent.display());
+    assert_eq!(std::fs::canonicalize(&recent).unwrap(), full);
+    let message = h.state().presets.message.clone().unwrap_or_default();
+    assert!(message.contains(&recent.display().to_string()), "{message}");
+    std::fs::remove_file(&full).ok();
+}

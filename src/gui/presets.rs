@@ -24,8 +24,15 @@ fn remember(app: &mut App, path: &PathBuf) {
     app.state.recent.truncate(10);
 }
 
+/// A typed path made absolute against the folder the app was started in, so that a recent file opens
+/// from wherever the app starts next and a message says where a file went.
+fn absolute(path: PathBuf) -> PathBuf {
+    std::path::absolute(&path).unwrap_or(path)
+}
+
 /// Opens a preset file.
 pub fn open_file(app: &mut App, path: PathBuf) {
+    let path = absolute(path);
     match std::fs::read_to_string(&path) {
         Ok(text) => {
             remember(app, &path);
@@ -37,6 +44,7 @@ pub fn open_file(app: &mut App, path: PathBuf) {
 
 /// Saves the preset to `path` atomically.
 pub fn save_to(app: &mut App, path: PathBuf) {
+    let path = absolute(path);
     match crate::fsutil::atomic_write(&path, app.state.preset_text.as_bytes()) {
         Ok(()) => {
             app.presets.message = Some(format!("saved {}", path.display()));
