@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use eframe::egui;
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable as _;
+use egui_kittest::kittest::{NodeT as _, Queryable as _};
 use repose::gui::{App, View};
 
 /// The app on its Parameters view (a first launch opens on Start).
@@ -762,4 +762,43 @@ fn a_preset_saved_under_a_relative_name_is_remembered_and_named_in_full() {
     let message = h.state().presets.message.clone().unwrap_or_default();
     assert!(message.contains(&recent.display().to_string()), "{message}");
     std::fs::remove_file(&full).ok();
+}
+
+#[test]
+fn parameters_show_the_texts_numbers_or_lock_when_the_text_cannot_be_read() {
+    let mut h = harness();
+    let text = h.state().state.preset_text.clone();
+    // Out of range: the table shows the text's value and flags it.
+    let bad_value = text.replacen("poisson = 0.3", "poisson = 0.7", 1);
+    assert_ne!(
+        bad_value, text,
+        "the paper preset has a coal Poisson ratio of 0.3"
+    );
+    h.state_mut().set_preset_text(bad_value);
+    h.run();
+    assert_eq!(h.state().preset.materials.coal.poisson, 0.7);
+    assert!(h.state().runnable_preset().is_err(), "nothing runs it");
+    // Unreadable (an unknown key): the last readable values stay, locked, and the text is not rewritten.
+    let unknown = text.replacen("poisson = 0.3", "poison = 0.3", 1);
+    h.state_mut().set_preset_text(unknown.clone());
+    h.run();
+    assert!(
+        h.query_all_by_label_contains("shows the last readable preset, locked")
+            .next()
+            .is_some()
+    );
+    let field = h.get_by_label("μr_cc (A)");
+    assert!(
+        field.accesskit_node().is_disabled(),
+        "a locked table takes no edits: {field:?}"
+    );
+    assert_eq!(h.state().state.preset_text, unknown);
+    // Presets keeps its save row and says why it does not save.
+    open(&mut h, "Presets");
+    h.state_mut().presets.save_field.text = "target/never-written.toml".into();
+    h.get_by_label("Save as").click();
+    h.run();
+    let m = h.state().presets.message.clone().unwrap_or_default();
+    assert!(m.contains("not saved") && m.contains("poison"), "{m}");
+    assert!(!std::path::Path::new("target/never-written.toml").exists());
 }

@@ -336,6 +336,18 @@ impl LoadedPreset {
 impl Preset {
     /// Parses TOML text with overrides `KEY=VALUE`, then validates; `file` names the source in errors.
     pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Self, PresetError> {
+        let preset = Self::read_unchecked(text, file, overrides)?;
+        preset.validate(file)?;
+        Ok(preset)
+    }
+
+    /// As [`Preset::parse`] without the range checks: the values a readable text holds, in range or not
+    /// (the app shows them, flagging the refused one; nothing runs what `validate` refuses).
+    pub fn read_unchecked(
+        text: &str,
+        file: &str,
+        overrides: &[String],
+    ) -> Result<Self, PresetError> {
         let malformed = |message: String| PresetError::Malformed {
             file: file.to_string(),
             message,
@@ -358,7 +370,6 @@ impl Preset {
                 .try_into()
                 .map_err(|e: toml::de::Error| malformed(e.to_string()))?
         };
-        preset.validate(file)?;
         Ok(preset)
     }
 

@@ -275,14 +275,24 @@ impl App {
 
     /// Parses edited preset text; keeps the last valid preset when it is refused.
     pub fn set_preset_text(&mut self, text: String) {
-        match Preset::parse(&text, "preset", &[]) {
+        // A readable text's numbers are shown even when one is out of range (the table flags it); a text
+        // that cannot be read leaves the last readable preset, which Parameters then shows locked.
+        match Preset::read_unchecked(&text, "preset", &[]) {
             Ok(p) => {
+                self.preset_error = p.validate("preset").err();
                 self.preset = p;
-                self.preset_error = None;
             }
             Err(e) => self.preset_error = Some(e),
         }
         self.state.preset_text = text;
+    }
+
+    /// Whether the preset text cannot be read at all (the table then shows the last readable preset).
+    pub fn preset_text_unreadable(&self) -> bool {
+        matches!(
+            self.preset_error,
+            Some(PresetError::Malformed { .. } | PresetError::Unreadable { .. })
+        )
     }
 
     /// Replaces the preset (no question asked).
@@ -535,18 +545,19 @@ impl App {
         let mut answer = None;
         // A modal: the rest of the app takes no clicks until it is answered (a click meant for a
         // button under a floating window would otherwise land on the window, or the other way round).
-        let shown = egui::Modal::new(egui::Id::new("discard-unsaved-edits")).show(ui.ctx(), |ui| {
-            ui.heading("Discard unsaved edits?");
-            ui.label("The preset has edits that are not saved. Replace it anyway?");
-            ui.horizontal(|ui| {
-                if ui.button("Discard edits").clicked() {
-                    answer = Some(true);
-                }
-                if ui.button("Keep editing").clicked() {
-                    answer = Some(false);
-                }
+        let shown =
+            egui::Modal::new(egui::Id::unique("discard-unsaved-edits")).show(ui.ctx(), |ui| {
+                ui.heading("Discard unsaved edits?");
+                ui.label("The preset has edits that are not saved. Replace it anyway?");
+                ui.horizontal(|ui| {
+                    if ui.button("Discard edits").clicked() {
+                        answer = Some(true);
+                    }
+                    if ui.button("Keep editing").clicked() {
+                        answer = Some(false);
+                    }
+                });
             });
-        });
         // Escape or a click on the backdrop keeps the edits.
         if answer.is_none() && !first_frame && shown.should_close() {
             answer = Some(false);

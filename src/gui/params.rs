@@ -17,10 +17,19 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
         _ => None,
     };
     let mut edited = false;
+    let locked = app.preset_text_unreadable();
     egui::ScrollArea::vertical().show(ui, |ui| {
         if let Some(e) = &app.preset_error {
-            ui.colored_label(egui::Color32::LIGHT_RED, e.to_string());
+            ui.colored_label(ui.visuals().error_fg_color, e.to_string());
         }
+        if locked {
+            // Editing the table would write the last readable preset over the text being fixed.
+            ui.colored_label(
+                ui.visuals().warn_fg_color,
+                "The preset text cannot be read, so this table shows the last readable preset, locked: fix the text in Presets.",
+            );
+        }
+        ui.add_enabled_ui(!locked, |ui| {
         for section in Section::ALL {
             ui.heading(section.title());
             egui::Grid::new(section.title())
@@ -65,6 +74,7 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
                 ui.colored_label(egui::Color32::LIGHT_RED, e.to_string());
             }
         }
+        });
     });
     if edited {
         app.preset_edited();

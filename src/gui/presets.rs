@@ -68,13 +68,18 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
         open_file(app, p);
     }
     let can_save = app.preset_error.is_none();
-    if can_save
-        && let Some(p) =
-            app.presets
-                .save_field
-                .ui(ui, "save as", "Save as", ("TOML", &["toml"]), Purpose::Save)
+    // The row stays where it is when the preset is refused, and says why it does not save.
+    if let Some(p) =
+        app.presets
+            .save_field
+            .ui(ui, "save as", "Save as", ("TOML", &["toml"]), Purpose::Save)
     {
-        save_to(app, p);
+        match &app.preset_error {
+            None => save_to(app, p),
+            Some(e) => {
+                app.presets.message = Some(format!("not saved: fix the preset first ({e})"));
+            }
+        }
     }
     ui.horizontal(|ui| {
         if ui
