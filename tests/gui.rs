@@ -155,6 +155,23 @@ fn a_tiny_run_shows_progress_a_result_and_scrubs() {
     assert!(saw_progress, "progress is shown while it runs");
     let result = h.state().run.result.clone().unwrap().unwrap();
     assert_eq!(result.clumps + result.removed, 12);
+    // The heap's angle says what it is, beside the paper's four-flank angle with its own mean.
+    let header = format!(
+        "θ = {:.2}°, the heap's angle: the mean of its {} flanks seen from {} azimuths",
+        result.angle_deg,
+        result.azimuth_flanks.len(),
+        result.azimuths
+    );
+    assert!(
+        h.query_all_by_label_contains(&header).next().is_some()
+            && h.query_all_by_label_contains(&format!(
+                "(mean {:.2}°)",
+                result.paper_views_angle_deg
+            ))
+            .next()
+            .is_some(),
+        "{header}"
+    );
     assert!(
         h.query_all_by_label_contains("θ = ").next().is_some(),
         "the angle is shown"

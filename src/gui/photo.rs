@@ -105,7 +105,10 @@ impl PhotoView {
                 ui.colored_label(egui::Color32::LIGHT_RED, e);
             }
             Some(Ok(m)) => {
-                ui.heading(format!("θ = {:.2}°", m.measurement.angle_deg));
+                ui.heading(format!(
+                    "θ = {:.2}°, the mean of this photo's two flanks",
+                    m.measurement.angle_deg
+                ));
                 ui.label(format!(
                     "flanks {} · Otsu threshold {} · heap {} than the background · base row {}{}",
                     m.measurement

@@ -335,14 +335,18 @@ impl RunView {
             )));
         }
         if let Some(Ok(r)) = &self.result {
+            // Three numbers describe one heap; each says which it is (docs/calibration.md).
             ui.label(format!(
-                "θ = {:.2}° (flanks {}) · {} clumps · {} steps of {:.2e} s · {:.1} s wall",
+                "θ = {:.2}°, the heap's angle: the mean of its {} flanks seen from {} azimuths · the paper's four +X/+Z flanks {} (mean {:.2}°) · {} clumps · {} steps of {:.2e} s · {:.1} s wall",
                 r.angle_deg,
+                r.azimuth_flanks.len(),
+                r.azimuths,
                 r.flanks
                     .iter()
                     .map(|f| format!("{:.1}°", f.angle_deg))
                     .collect::<Vec<_>>()
                     .join(", "),
+                r.paper_views_angle_deg,
                 r.clumps,
                 r.steps,
                 r.dt_s,

@@ -400,7 +400,9 @@ impl SilhouettesView {
         egui::ScrollArea::vertical().show(ui, |ui| {
             let mut dragged_to: Option<(usize, f64)> = None;
             for (k, (t, name)) in self.textures.iter().zip(["from +X", "from +Z"]).enumerate() {
-                ui.label(format!("{name} (drag a band line up or down to move it)"));
+                ui.label(format!(
+                    "{name}: this view's two flanks and their mean (the heap's θ is the mean over every azimuth, above); drag a band line up or down to move it"
+                ));
                 let size = t.size_vec2();
                 let w = ui.available_width().min(size.x * 2.0);
                 let resp = ui.add(
@@ -408,7 +410,7 @@ impl SilhouettesView {
                         .sense(egui::Sense::drag()),
                 );
                 if let Some(Some(l)) = self.labels.get(k) {
-                    write_angles(ui, resp.rect, &l.flanks, l.mean_deg);
+                    write_angles(ui, resp.rect, &l.flanks, l.mean_deg, &name[5..]);
                 }
                 if let (true, Some(pos), Some(g)) = (
                     resp.dragged(),
@@ -458,7 +460,13 @@ fn texture(ctx: &egui::Context, view: View, img: &image::RgbImage) -> egui::Text
 
 /// The angles as text over a picture: each flank's at its top corner, the mean at the top centre (as
 /// the saved overlays have them), in the app's font at any zoom.
-fn write_angles(ui: &egui::Ui, rect: egui::Rect, flanks: &[(Side, f64)], mean_deg: f64) {
+fn write_angles(
+    ui: &egui::Ui,
+    rect: egui::Rect,
+    flanks: &[(Side, f64)],
+    mean_deg: f64,
+    view: &str,
+) {
     let painter = ui.painter_at(rect);
     let size = (rect.height() / 14.0).clamp(12.0, 28.0);
     let font = egui::FontId::proportional(size);
@@ -483,7 +491,7 @@ fn write_angles(ui: &egui::Ui, rect: egui::Rect, flanks: &[(Side, f64)], mean_de
     write(
         rect.center_top() + egui::vec2(0.0, inset.y),
         egui::Align2::CENTER_TOP,
-        format!("θ {mean_deg:.2}°"),
+        format!("{view} view {mean_deg:.2}°"),
         egui::FontId::proportional(1.3 * size),
     );
 }
