@@ -393,6 +393,30 @@ fn the_design_campaign_runs_the_loaded_preset_and_stops_when_asked() {
         finished + 1,
         "every finished run is kept"
     );
+    // The message speaks of the app, not of CLI flags, and names the file.
+    assert!(!message.contains("--resume"), "{message}");
+    assert!(message.contains("runs.csv"), "{message}");
+    // Run campaign again carries on, showing the runs it already has.
+    h.get_by_label("Run campaign").click();
+    h.run_steps(2);
+    step_until(
+        &mut h,
+        Duration::from_secs(20),
+        "the earlier runs are not shown",
+        |a| a.design.rows.len() >= finished,
+        |_| {},
+    );
+    h.get_by_label("Stop campaign").click();
+    step_until(
+        &mut h,
+        Duration::from_secs(20),
+        "the campaign did not stop again",
+        |a| !a.design.running(),
+        |_| {},
+    );
+    h.run_steps(2);
+    let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(csv.lines().count(), h.state().design.rows.len() + 1);
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -18,7 +18,9 @@ use crate::doe::design::DesignFile;
 use crate::doe::effects::{fitted_and_residuals, main_effects};
 use crate::doe::regression::TermSet;
 use crate::doe::surface::{Surface, fitted_at, padded_extent};
-use crate::experiment::campaign::{Campaign, CampaignEvent, RunRow, rows_dataset, run_campaign};
+use crate::experiment::campaign::{
+    Campaign, CampaignError, CampaignEvent, RunRow, read_rows, rows_dataset, run_campaign,
+};
 use crate::experiment::preset::{LoadedPreset, TemplateFile};
 
 /// What the campaign job sends.
@@ -330,6 +332,10 @@ impl DesignView {
                 let body = toml::to_string(&d).map_err(|e| e.to_string())?;
                 crate::fsutil::atomic_write(&path, body.as_bytes()).map_err(|e| e.to_string())?;
                 let c = Campaign::load(&path).map_err(|e| e.to_string())?;
+                // A campaign run again carries on: the runs it already has are shown first.
+                for r in read_rows(&out.join("runs.csv"), &c).map_err(|e| e.to_string())? {
+                    jc.send(DesignEvent::Finished(r));
+                }
                 let threads = std::thread::available_parallelism()
                     .map(|n| n.get())
                     .unwrap_or(1);
@@ -345,7 +351,13 @@ impl DesignView {
                     };
                 })
                 .map(|_| ())
-                .map_err(|e| e.to_string())
+                .map_err(|e| match e {
+                    CampaignError::Stopped { finished, total } => format!(
+                        "stopped on request with {finished} of {total} runs finished; they are kept in {}, and Run campaign carries on from them",
+                        out.join("runs.csv").display()
+                    ),
+                    other => other.to_string(),
+                })
             })();
             jc.send(DesignEvent::Done(result));
         }));
@@ -425,6 +437,21 @@ impl DesignView {
                             }
                         }
                     });
+            });
+            ui.horizontal(|ui| {
+                let l = ui.label("campaign folder");
+                let mut text = self.out.display().to_string();
+                if ui
+                    .add_enabled(
+                        !self.running(),
+                        egui::TextEdit::singleline(&mut text).desired_width(480.0),
+                    )
+                    .on_hover_text("the design, its base preset and runs.csv go here; Run campaign carries on a campaign already in it")
+                    .labelled_by(l.id)
+                    .changed()
+                {
+                    self.out = PathBuf::from(text);
+                }
             });
             if let Some(p) = self.runs_field.ui(
                 ui,
