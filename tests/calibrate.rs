@@ -1,5 +1,6 @@
 //! `repose calibrate`'s sequential design against a synthetic heap simulator (a known response plus
 //! seeded Gaussian noise, no DEM): the interval's coverage, every stopping reason, and resume.
+#![allow(clippy::unwrap_used)] // test helpers may unwrap: a failure is the test failing
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -20,7 +20,7 @@ use crate::experiment::preset::LoadedPreset;
 enum Event {
     Lift(LiftRow),
     Round(RoundFit),
-    Done(Result<Report, String>),
+    Done(Box<Result<Report, String>>),
 }
 
 /// The form, as typed (text fields so that a half-typed number is named, not swallowed).
@@ -132,8 +132,10 @@ impl CalibrateView {
                     self.lifts.sort_by_key(|l| l.run);
                 }
                 Event::Round(f) => self.rounds.push(f),
-                Event::Done(Ok(r)) => self.report = Some(r),
-                Event::Done(Err(e)) => self.error = Some(e),
+                Event::Done(outcome) => match *outcome {
+                    Ok(r) => self.report = Some(r),
+                    Err(e) => self.error = Some(e),
+                },
             }
         }
         if !job.running() {
@@ -281,7 +283,7 @@ impl CalibrateView {
                 }
                 CalibrationEvent::Started { .. } | CalibrationEvent::Validated(_) => {}
             });
-            jc.send(Event::Done(outcome.map_err(|e| e.to_string())));
+            jc.send(Event::Done(Box::new(outcome.map_err(|e| e.to_string()))));
         }));
     }
 
