@@ -843,3 +843,28 @@ fn parameters_show_the_texts_numbers_or_lock_when_the_text_cannot_be_read() {
     assert!(m.contains("not saved") && m.contains("poison"), "{m}");
     assert!(!std::path::Path::new("target/never-written.toml").exists());
 }
+
+#[test]
+fn friction_says_which_angle_is_wrong_in_the_apps_words() {
+    let mut h = harness();
+    open(&mut h, "Friction");
+    h.state_mut().state.friction_angles[0] = "27.5, abc".into();
+    h.state_mut().state.friction_angles[1] = "95".into();
+    h.run();
+    assert!(
+        h.query_all_by_label_contains("“abc” is not a number (slide angles in degrees")
+            .next()
+            .is_some()
+    );
+    assert!(
+        h.query_all_by_label_contains("slide angle 95° is out of range (allowed: 0 < angle < 90")
+            .next()
+            .is_some()
+    );
+    assert!(h.query_all_by_label_contains("--angles").next().is_none());
+    assert!(
+        h.query_all_by_label_contains("invalid float")
+            .next()
+            .is_none()
+    );
+}

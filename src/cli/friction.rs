@@ -18,7 +18,7 @@ pub struct FrictionArgs {
 
 /// Runs the subcommand.
 pub fn run(a: FrictionArgs) -> anyhow::Result<i32> {
-    let r = friction_from_angles(&a.angles).map_err(|e| BadInput(e.to_string()))?;
+    let r = friction_from_angles(&a.angles).map_err(|e| BadInput(format!("--angles: {e}")))?;
     if a.json {
         print_json(&r)?;
     } else {

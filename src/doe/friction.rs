@@ -58,7 +58,7 @@ pub fn friction_from_angles(angles_deg: &[f64]) -> Result<FrictionResult, DoeErr
         .find(|a| !(a.is_finite() && **a > 0.0 && **a < 90.0))
     {
         return Err(DoeError::BadInput(format!(
-            "--angles: {a} is out of range (allowed: 0 < angle < 90 degrees)"
+            "slide angle {a}° is out of range (allowed: 0 < angle < 90 degrees)"
         )));
     }
     let s = spread(angles_deg)?;

@@ -90,14 +90,19 @@ impl FrictionView {
                 let l = ui.label(PAIRS[k]);
                 ui.add_sized([200.0, 20.0], egui::TextEdit::singleline(text))
                     .labelled_by(l.id);
-                let parsed: Result<Vec<f64>, _> = text
+                let parsed: Result<Vec<f64>, String> = text
                     .split(',')
                     .filter(|s| !s.trim().is_empty())
-                    .map(|s| s.trim().parse::<f64>())
+                    .map(|s| {
+                        s.trim().parse::<f64>().map_err(|_| {
+                            format!(
+                                "“{}” is not a number (slide angles in degrees, separated by commas)",
+                                s.trim()
+                            )
+                        })
+                    })
                     .collect();
-                match parsed
-                    .map_err(|e| e.to_string())
-                    .and_then(|a| friction_from_angles(&a).map_err(|e| e.to_string()))
+                match parsed.and_then(|a| friction_from_angles(&a).map_err(|e| e.to_string()))
                 {
                     Ok(r) => {
                         ui.label(format!("{:.3}", r.mean_angle_deg));
