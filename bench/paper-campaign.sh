@@ -20,8 +20,8 @@ start=$(date +%s)
 echo "campaign: $(( $(date +%s) - start )) s wall this session" >>"$out/log.txt"
 "$bin" analyze --runs "$out/runs.csv" --target 31.47 --solve A --fix B=0.03 --target-sd 1.6 --target-n 3 \
   --block-replicates >"$out/analysis-blocked.txt"
-a=$(sed -n 's/^solution {"A": \([0-9.e-]*\),.*/\1/p' "$out/analysis.txt")
-[ -n "$a" ] || { echo "no calibrated A in $out/analysis.txt" >&2; exit 1; }
+a=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["solution"]["A"])' "$out/analysis.json") ||
+  { echo "no calibrated A in $out/analysis.json" >&2; exit 1; }
 echo "validation at A = $a" >"$out/validation.txt"
 "$bin" validate --preset "$here/presets/paper-anthracite.toml" --set "interactions.coal_coal.rolling_friction=$a" \
   --replicates 5 --jobs 2 --measured 31.72,33.26,29.37 --half-width-deg 0.6 >>"$out/validation.txt" 2>>"$out/log.txt"

@@ -405,3 +405,27 @@ fn a_killed_calibration_resumes_to_the_same_runs() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `repose analyze` prints p values a reader can read and the solution in words, not a raw map.
+#[test]
+fn analyze_prints_readable_p_values_and_the_solution() {
+    let out = repose(&[
+        "analyze",
+        "--runs",
+        "presets/paper-table3.csv",
+        "--target",
+        "31.47",
+        "--solve",
+        "A",
+        "--fix",
+        "B=0.03",
+    ]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("solution A = 0.0479 with B = 0.03 held"),
+        "{text}"
+    );
+    assert!(!text.contains("e0") && !text.contains("{\""), "{text}");
+    assert!(text.contains("p 0.0010"), "the F test's p = 0.0010: {text}");
+}

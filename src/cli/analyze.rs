@@ -148,24 +148,50 @@ pub fn print_analysis(a: &Analysis) {
     }
     let g = &a.regression;
     println!(
-        "regression on {} runs (R² {:.4}, adjusted {:.4}, F {:.3}, p {:.3e}, {} residual df):",
-        a.runs, g.r2, g.adj_r2, g.f, g.f_p, g.df_resid
+        "regression on {} runs (R² {:.4}, adjusted {:.4}, F {:.3}, p {}, {} residual df):",
+        a.runs,
+        g.r2,
+        g.adj_r2,
+        g.f,
+        fmt_p(g.f_p),
+        g.df_resid
     );
     for t in &g.terms {
         println!(
-            "  {:<12} {:>12.4} ± {:<10.4} t {:>8.3}  p {:.3e}",
-            t.name, t.coef, t.std_err, t.t, t.p
+            "  {:<12} {:>12.4} ± {:<10.4} t {:>8.3}  p {}",
+            t.name,
+            t.coef,
+            t.std_err,
+            t.t,
+            fmt_p(t.p)
         );
     }
     if let Some(l) = &a.lack_of_fit {
         println!(
-            "pure error SD {:.3} ({} df); lack of fit F {:.3} ({}, {} df), p {:.3e}",
-            l.sd_pure_error, l.df_pure_error, l.f, l.df_lack_of_fit, l.df_pure_error, l.p
+            "pure error SD {:.3} ({} df); lack of fit F {:.3} ({}, {} df), p {}",
+            l.sd_pure_error,
+            l.df_pure_error,
+            l.f,
+            l.df_lack_of_fit,
+            l.df_pure_error,
+            fmt_p(l.p)
         );
     }
     if let (Some(s), Some(i)) = (&a.solution, &a.solution_interval) {
+        let held: Vec<String> = s
+            .iter()
+            .filter(|(k, _)| **k != i.factor)
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
         println!(
-            "solution {s:?}; {}: {:.0} % interval [{:.4}, {:.4}] (Fieller), [{:.4}, {:.4}] (delta method, SE {:.4}); target SE {:.3}°, {} runs",
+            "solution {} = {:.4}{}; {}: {:.0} % interval [{:.4}, {:.4}] (Fieller), [{:.4}, {:.4}] (delta method, SE {:.4}); target SE {:.3}°, {} runs",
+            i.factor,
+            s.get(&i.factor).copied().unwrap_or(f64::NAN),
+            if held.is_empty() {
+                String::new()
+            } else {
+                format!(" with {} held", held.join(", "))
+            },
             i.factor,
             100.0 * i.confidence,
             i.low,
@@ -176,6 +202,20 @@ pub fn print_analysis(a: &Analysis) {
             i.target_se_deg,
             i.runs
         );
+    }
+}
+
+/// A p value as a reader wants it: four decimals, or two significant digits below 0.001, or the bound
+/// below which the t and F distributions' tails are not resolved.
+fn fmt_p(p: f64) -> String {
+    if !p.is_finite() {
+        "-".to_string()
+    } else if p < 1e-15 {
+        "< 1e-15".to_string()
+    } else if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.4}")
     }
 }
 
