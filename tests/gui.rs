@@ -868,3 +868,23 @@ fn friction_says_which_angle_is_wrong_in_the_apps_words() {
             .is_none()
     );
 }
+
+#[test]
+fn validate_says_the_demo_preset_is_not_for_calibration() {
+    let mut h = harness();
+    open(&mut h, "Validate");
+    assert!(
+        h.query_all_by_label_contains("not calibrated against the real test")
+            .next()
+            .is_none()
+    );
+    open(&mut h, "Presets");
+    h.get_by_label("Demo preset").click();
+    h.run();
+    open(&mut h, "Validate");
+    assert!(
+        h.query_all_by_label_contains("not calibrated against the real test")
+            .next()
+            .is_some()
+    );
+}

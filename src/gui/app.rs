@@ -512,6 +512,13 @@ impl App {
                 View::Photo => self.photo.ui(ui),
                 View::Validate => {
                     let preset = self.runnable_preset();
+                    let demo = self.state.preset_path.is_none() && self.state.preset_name == DEMO_NAME;
+                    if demo {
+                        ui.colored_label(
+                            ui.visuals().warn_fg_color,
+                            "The demo preset (soft coal, a fast fill and lift) shows the method in seconds; it is not calibrated against the real test, so its error against the measured angles says nothing about a calibration. Use the paper preset, or your own, to validate.",
+                        );
+                    }
                     self.validate
                         .ui(ui, &mut self.state, &preset, self.ctx.clone())
                 }
