@@ -129,7 +129,7 @@ impl Settings {
     }
 
     /// The first round: `max(3, batch)` lifts rounded up to whole rounds, spread evenly over the lattice
-    /// (ends first), all on replicate 1's seed, within the budget.
+    /// (both ends included), all on replicate 1's seed, within the budget.
     fn initial_levels(&self) -> Vec<usize> {
         let n0 = 3usize.max(self.batch).div_ceil(self.batch) * self.batch;
         let n0 = n0.min(self.max_lifts);
