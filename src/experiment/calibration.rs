@@ -133,11 +133,6 @@ impl PresetLift {
         self.field.set(&mut p.preset, x);
         p
     }
-
-    /// The preset at factor value `x`.
-    pub fn preset_at(&self, x: f64) -> LoadedPreset {
-        self.at(x)
-    }
 }
 
 impl HeapSimulator for PresetLift {
