@@ -312,6 +312,49 @@ fn a_killed_and_resumed_calibration_gives_the_same_runs() {
     assert!(refused.is_err());
 }
 
+/// A calibration that stopped on its budget with the interval still open (written as JSON nulls) reads
+/// back, and resumes with a larger budget into the runs one run with that budget from the start makes.
+#[test]
+fn an_open_interval_reads_back_and_a_larger_budget_resumes() {
+    let dir = temp("open");
+    let short = settings(28.0, 0.0, 0.001, 4);
+    let first = calibrate(
+        &short,
+        &Synthetic::new(line, 12.0, 31),
+        &dir.join("cut"),
+        false,
+        None,
+    );
+    let open = first.interval.as_ref().unwrap();
+    assert!(open.low.is_nan() || open.high.is_nan(), "{open:?}");
+    let back = repose::experiment::calibration::read_report(&dir.join("cut")).unwrap();
+    assert_eq!(back.lifts, 4);
+    assert_eq!(
+        back.interval.as_ref().unwrap().low.is_nan(),
+        open.low.is_nan()
+    );
+    let long = settings(28.0, 0.0, 0.001, 10);
+    let resumed = calibrate(
+        &long,
+        &Synthetic::new(line, 12.0, 31),
+        &dir.join("cut"),
+        true,
+        None,
+    );
+    let whole = calibrate(
+        &long,
+        &Synthetic::new(line, 12.0, 31),
+        &dir.join("whole"),
+        false,
+        None,
+    );
+    assert_eq!(resumed.lifts, 10);
+    let a = std::fs::read_to_string(dir.join("whole").join("runs.csv")).unwrap();
+    let b = std::fs::read_to_string(dir.join("cut").join("runs.csv")).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(whole.stop, resumed.stop);
+}
+
 /// `repose analyze` reads a calibration's runs.csv as any campaign's (the round and flank count are not
 /// factors).
 #[test]

@@ -39,3 +39,25 @@ liggghts_row() {
   "$bin" measure "$deck/post/final.dump" --size-max-m "$size_max" --json \
     | python3 "$here/bench/liggghts-parity/row.py" "$lift" "$end"
 }
+
+# liggghts_column SEED: prints the path of LIGGGHTS' filled column for SEED (needs $name): the
+# `post/filled.dump` of the deck heaps.sh ran for NAME and that seed when there is one; otherwise a deck
+# run only until it writes that column (its log shows the lift's start time), then stopped: the fill
+# costs a few minutes where the paper preset's lift costs a quarter of an hour.
+liggghts_column() {
+  local seed="$1" full="$work/$name-liggghts/seed-$1" deck="$work/$name-liggghts-fill/seed-$1"
+  if [ -f "$full/post/filled.dump" ]; then echo "$full/post/filled.dump"; return; fi
+  if ! grep -qs '^variable tl equal [0-9]' "$deck/log.lammps"; then
+    rm -rf "$deck"
+    "$bin" export liggghts --preset "$preset" "${physics[@]}" --seed "$seed" --out "$deck" >/dev/null
+    (cd "$deck" && exec liggghts -in in.lift -log log.lammps >screen.txt 2>&1) &
+    local pid=$!
+    until grep -qs '^variable tl equal [0-9]' "$deck/log.lammps"; do
+      kill -0 "$pid" 2>/dev/null || { echo "LIGGGHTS stopped before its column (seed $seed)" >&2; exit 1; }
+      sleep 2
+    done
+    kill "$pid" 2>/dev/null || true
+    wait "$pid" 2>/dev/null || true
+  fi
+  echo "$deck/post/filled.dump"
+}

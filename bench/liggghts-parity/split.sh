@@ -6,8 +6,8 @@
 #
 # For every seed, a 2 x 2 design, lift code x fill code, every cell restarted the same way (the column
 # read back at rest, then the settle, lift and settle of the preset): Repose's lift on LIGGGHTS' column
-# (`repose run --column` on the `post/filled.dump` of the LIGGGHTS deck that bench/liggghts-parity/heaps.sh
-# ran for NAME and that seed) and on its own (`repose run --out` writes `column.dump` as its lift starts),
+# (`repose run --column` on LIGGGHTS' filled column for that seed: see liggghts_column in common.sh) and
+# on its own (`repose run --out` writes `column.dump` as its lift starts),
 # LIGGGHTS' lift on Repose's column and on its own (`repose export liggghts --column` makes a deck that
 # starts from a column). Rows go to results/liggghts-parity/NAME-split/runs.csv
 # (code,seed,angle_deg,paper_views_deg,lift_start_s,end_s; code repose-lift-liggghts-fill,
@@ -19,8 +19,7 @@ preset="$1"; name="$2"; shift 2
 source "$here/bench/liggghts-parity/common.sh"
 open_results "$here/results/liggghts-parity/$name-split"
 for seed in "$@"; do
-  liggghts_column="$work/$name-liggghts/seed-$seed/post/filled.dump"
-  [ -f "$liggghts_column" ] || { echo "no LIGGGHTS column $liggghts_column: run heaps.sh $name liggghts first" >&2; exit 1; }
+  liggghts_column=$(liggghts_column "$seed")
   run="$work/$name-repose-column/seed-$seed"
   [ -f "$run/column.dump" ] || "$bin" run --preset "$preset" "${physics[@]}" --seed "$seed" --threads 1 --out "$run" >/dev/null
   for fill in liggghts repose; do

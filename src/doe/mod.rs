@@ -8,6 +8,7 @@ pub mod calibrate;
 pub mod design;
 pub mod effects;
 pub mod friction;
+pub mod json_nan;
 pub mod noise;
 pub mod regression;
 pub mod replicates;

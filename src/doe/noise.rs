@@ -31,18 +31,24 @@ pub struct NoiseBudget {
     /// Heaps.
     pub heaps: usize,
     /// Mean angle over the heaps, degrees.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub mean_deg: f64,
     /// SD of the heaps' angles (every azimuth), degrees.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub between_heap_sd_deg: f64,
     /// SD of the heaps' paper-view angles (+X, +Z), degrees.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub between_heap_sd_paper_views_deg: f64,
     /// Pooled SD of the flanks within a heap, every azimuth, degrees.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub within_heap_sd_deg: f64,
     /// Pooled SD of the four paper flanks within a heap, degrees.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub within_heap_sd_paper_views_deg: f64,
     /// Flanks per heap (every azimuth).
     pub flanks_per_heap: usize,
     /// The half-width asked for, degrees.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub half_width_deg: f64,
     /// Replicates for that 95 % half-width of the mean angle (every azimuth).
     pub replicates_needed: usize,

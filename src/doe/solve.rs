@@ -24,20 +24,26 @@ pub struct Interval {
     /// The solved factor.
     pub factor: String,
     /// Lower end of the Fieller interval (NaN when it does not close within the scanned range).
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub low: f64,
     /// Upper end of the Fieller interval.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub high: f64,
     /// Confidence level.
     pub confidence: f64,
     /// "fieller": how `low` and `high` were found.
     pub method: String,
     /// Delta-method standard error of the solved value.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub delta_se: f64,
     /// Lower end of the delta-method interval.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub delta_low: f64,
     /// Upper end of the delta-method interval.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub delta_high: f64,
     /// Standard error of the target angle that entered the intervals, degrees.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub target_se_deg: f64,
     /// Runs the regression rests on.
     pub runs: usize,

@@ -308,12 +308,15 @@ fn write_lifts(path: &Path, factor: &str, rows: &[LiftRow]) -> Result<(), Calibr
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Validation {
     /// The factor's value they ran at.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub x: f64,
     /// Their angles, degrees.
     pub angles_deg: Vec<f64>,
     /// Mean, degrees.
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub mean_deg: f64,
     /// |mean − target| / target (as `repose validate`).
+    #[serde(deserialize_with = "crate::doe::json_nan::f64_or_nan")]
     pub relative_error: f64,
     /// The noise budget for a half-width of tolerance × |dθ/dx| (the heaps that pin the angle to the
     /// calibration's tolerance).
