@@ -888,3 +888,45 @@ fn validate_says_the_demo_preset_is_not_for_calibration() {
             .is_some()
     );
 }
+
+/// Both silhouettes (and so both band lines and the fitted flanks drawn in them) are whole on screen,
+/// never under a scroll area's edge, at 1280 × 800 and with the zoom at 1.5 (Ctrl+plus on that screen).
+#[test]
+fn the_whole_silhouette_shows_at_1280_by_800_and_at_zoom_1_5() {
+    let mut h = harness();
+    tiny_demo(&mut h);
+    open(&mut h, "Run");
+    h.get_by_label("Run lift").click();
+    h.run_steps(2);
+    step_until(
+        &mut h,
+        Duration::from_secs(120),
+        "the tiny run did not finish",
+        |a| a.run.result.is_some(),
+        |_| {},
+    );
+    open(&mut h, "Silhouettes");
+    h.run_steps(2);
+    for (size, zoom) in [
+        (egui::vec2(1280.0, 800.0), 1.0),
+        (egui::vec2(1280.0, 800.0) / 1.5, 1.5),
+    ] {
+        h.set_size(size);
+        h.set_pixels_per_point(zoom);
+        h.run_steps(3);
+        let screen = egui::Rect::from_min_size(egui::Pos2::ZERO, size);
+        let shown = &h.state().silhouettes.picture_rects;
+        assert_eq!(shown.len(), 2, "two pictures at zoom {zoom}");
+        for (picture, clip) in shown {
+            assert!(
+                screen.contains_rect(*picture) && clip.contains_rect(*picture),
+                "zoom {zoom}: picture {picture:?} not whole in {screen:?} (clip {clip:?})"
+            );
+            // A picture squeezed to a strip is not shown either.
+            assert!(
+                picture.height() >= 0.12 * size.y,
+                "zoom {zoom}: picture {picture:?} is a strip"
+            );
+        }
+    }
+}

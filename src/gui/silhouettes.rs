@@ -12,6 +12,7 @@ use crate::experiment::frame_series::FrameSeries;
 use crate::experiment::heap::{
     HeapAngles, HeapImaging, frame_spheres, measure_heap, overlay_unlabelled,
 };
+use crate::experiment::recording::{Frame, Header};
 use crate::imaging::silhouette::{Silhouette, View};
 use crate::imaging::{Band, FitBand, Side};
 
@@ -44,6 +45,9 @@ pub struct SilhouettesView {
     measured: BTreeMap<u64, (f64, f64)>,
     /// What the last plot export did.
     exports: ExportMessage,
+    /// Where each picture was drawn last frame and the clip rectangle it was drawn in (the test that the
+    /// whole picture shows reads it).
+    pub picture_rects: Vec<(egui::Rect, egui::Rect)>,
 }
 
 impl Default for SilhouettesView {
@@ -63,6 +67,7 @@ impl Default for SilhouettesView {
             series: FrameSeries::default(),
             measured: BTreeMap::new(),
             exports: ExportMessage::default(),
+            picture_rects: Vec::new(),
         }
     }
 }
@@ -98,9 +103,8 @@ impl SilhouettesView {
         }
     }
 
-    /// The frame selector and the recording's time series (heap top, mean clump speed, and the angle of
-    /// every frame measured so far with the run's band), the shown frame marked.
-    fn timeline_ui(&mut self, ui: &mut egui::Ui, run: &mut RunView) {
+    /// The frame selector: a slider over the recording's frames, the shown frame's time and phase.
+    fn frame_selector_ui(&mut self, ui: &mut egui::Ui, run: &mut RunView) {
         let n = run.frames.len();
         if let Some(header) = &run.header {
             // Frames only arrive at the end while a lift runs; other frames (a new lift, another
@@ -133,11 +137,15 @@ impl SilhouettesView {
                 run.select_last_frame();
             }
         });
+    }
+
+    /// The recording's time series (heap top, mean clump speed, and the angle of every frame measured so
+    /// far with the run's band), the shown frame marked, one plot above the other.
+    fn time_series_ui(&self, ui: &mut egui::Ui, now: f64) {
         let s = &self.series;
         if s.is_empty() {
             return;
         }
-        let now = run.frames.get(run.frame).map_or(0.0, |f| f.time_s);
         let line = |name: &str, v: &[f64], scale: f64| {
             Line::new(
                 name.to_string(),
@@ -150,66 +158,60 @@ impl SilhouettesView {
         };
         let exports = &self.exports;
         let measured = &self.measured;
-        ui.columns(2, |cols| {
-            let shown = cols[0].scope(|ui| {
-                Plot::new("heap-top-and-speed")
-                    .height(130.0)
-                    .legend(Legend::default())
-                    .x_axis_label("time (s)")
-                    .y_axis_label("mm, mm/s")
-                    .allow_scroll(false)
-                    .show(ui, |p| {
-                        p.line(line("heap top (mm)", &s.top_m, 1e3));
-                        p.line(line("mean clump speed (mm/s)", &s.mean_speed_m_s, 1e3));
-                        p.vline(VLine::new("shown frame", now));
-                    })
-            });
-            let plot = shown.inner;
-            plot_export::menu(
-                &plot.response,
-                shown.response.rect,
-                "heap-over-time",
-                exports,
-                || {
-                    plot_export::csv_of(
-                        &["time_s", "heap_top_m", "mean_clump_speed_m_s"],
-                        (0..s.time_s.len())
-                            .map(|k| vec![s.time_s[k], s.top_m[k], s.mean_speed_m_s[k]]),
-                    )
-                },
-            );
-            let shown = cols[1].scope(|ui| {
-                Plot::new("angle-over-time")
-                    .height(130.0)
-                    .legend(Legend::default())
-                    .x_axis_label("time (s)")
-                    .y_axis_label("θ (°)")
-                    .include_x(s.time_s.first().copied().unwrap_or(0.0))
-                    .include_x(s.time_s.last().copied().unwrap_or(1.0))
-                    .allow_scroll(false)
-                    .show(ui, |p| {
-                        let pts: PlotPoints<'_> = measured.values().map(|&(t, a)| [t, a]).collect();
-                        p.points(Points::new("frames measured", pts).radius(3.0));
-                        p.vline(VLine::new("shown frame", now));
-                    })
-            });
-            let plot = shown.inner;
-            plot_export::menu(
-                &plot.response,
-                shown.response.rect,
-                "angle-over-time",
-                exports,
-                || {
-                    plot_export::csv_of(
-                        &["time_s", "angle_deg"],
-                        measured.values().map(|&(t, a)| vec![t, a]),
-                    )
-                },
-            );
+        let shown = ui.scope(|ui| {
+            Plot::new("heap-top-and-speed")
+                .height(PLOT_HEIGHT)
+                .legend(Legend::default())
+                .x_axis_label("time (s)")
+                .y_axis_label("mm, mm/s")
+                .allow_scroll(false)
+                .show(ui, |p| {
+                    p.line(line("heap top (mm)", &s.top_m, 1e3));
+                    p.line(line("mean clump speed (mm/s)", &s.mean_speed_m_s, 1e3));
+                    p.vline(VLine::new("shown frame", now));
+                })
         });
-        if let Some(m) = self.exports.get() {
-            ui.label(m);
-        }
+        let plot = shown.inner;
+        plot_export::menu(
+            &plot.response,
+            shown.response.rect,
+            "heap-over-time",
+            exports,
+            || {
+                plot_export::csv_of(
+                    &["time_s", "heap_top_m", "mean_clump_speed_m_s"],
+                    (0..s.time_s.len()).map(|k| vec![s.time_s[k], s.top_m[k], s.mean_speed_m_s[k]]),
+                )
+            },
+        );
+        let shown = ui.scope(|ui| {
+            Plot::new("angle-over-time")
+                .height(PLOT_HEIGHT)
+                .legend(Legend::default())
+                .x_axis_label("time (s)")
+                .y_axis_label("θ (°)")
+                .include_x(s.time_s.first().copied().unwrap_or(0.0))
+                .include_x(s.time_s.last().copied().unwrap_or(1.0))
+                .allow_scroll(false)
+                .show(ui, |p| {
+                    let pts: PlotPoints<'_> = measured.values().map(|&(t, a)| [t, a]).collect();
+                    p.points(Points::new("frames measured", pts).radius(3.0));
+                    p.vline(VLine::new("shown frame", now));
+                })
+        });
+        let plot = shown.inner;
+        plot_export::menu(
+            &plot.response,
+            shown.response.rect,
+            "angle-over-time",
+            exports,
+            || {
+                plot_export::csv_of(
+                    &["time_s", "angle_deg"],
+                    measured.values().map(|&(t, a)| vec![t, a]),
+                )
+            },
+        );
     }
 
     /// Puts a band rule into the fields.
@@ -219,7 +221,8 @@ impl SilhouettesView {
         self.high_fraction = rule.high_fraction;
     }
 
-    /// Shows the view.
+    /// Shows the view: the band and the frame on top; the two pictures, the result, fitted to the space
+    /// left at any window size and zoom (never scrolled); the numbers and plots in a panel beside them.
     pub fn ui(&mut self, ui: &mut egui::Ui, run: &mut RunView) {
         // "Band of the run" shows the run's rule in the fields, so ticking it again leaves nothing stale.
         self.run_band = run
@@ -229,7 +232,7 @@ impl SilhouettesView {
         if let (true, Some(rule)) = (self.from_preset, self.run_band) {
             self.show_rule(rule);
         }
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.checkbox(&mut self.from_preset, "band of the run")
                 .on_hover_text(
                     "the run's own rule, from its recording: max(0.1 H, 1.2 d_max) to 0.85 H by default, see [imaging]",
@@ -255,17 +258,56 @@ impl SilhouettesView {
         if self.high_fraction <= self.low_fraction {
             self.high_fraction = (self.low_fraction + 0.05).min(1.0);
         }
+        self.picture_rects.clear();
         if run.frames.is_empty() {
             ui.label("No frame yet: run a lift or open a recording in the Run view.");
             return;
         }
-        self.timeline_ui(ui, run);
+        self.frame_selector_ui(ui, run);
         let (Some(header), Some(frame)) = (&run.header, run.frames.get(run.frame)) else {
             return;
         };
+        self.measure_shown_frame(ui.ctx(), run.frame, run.frames.len(), header, frame);
+        let now = frame.time_s;
+        if let (Ok(a), Some(g)) = (&self.angles, &self.summary)
+            && !a.is_empty()
+        {
+            let mean = a.iter().map(|x| x.1).sum::<f64>() / a.len() as f64;
+            ui.heading(format!(
+                "θ = {:.2}° ± {:.2}° (flank SD) over {} flanks at t = {now:.2} s; the paper's +X/+Z views: {mean:.2}°",
+                g.angle_deg,
+                g.flank_sd_deg,
+                g.azimuth_flanks.len(),
+            ))
+            .on_hover_text(
+                "θ = atan|k| (Eq. 11): the mean of every flank of every azimuth ([imaging] azimuths); the paper's angle is the mean of the four flanks seen from +X and +Z",
+            );
+        }
+        if let Err(e) = &self.angles {
+            ui.colored_label(egui::Color32::LIGHT_RED, format!("no measurement: {e}"));
+        }
+        let details_width = (0.36 * ui.available_width()).clamp(220.0, 520.0);
+        egui::Panel::right("silhouette-details")
+            .resizable(true)
+            .default_size(details_width)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.details_ui(ui, now));
+            });
+        self.pictures_ui(ui);
+    }
+
+    /// Measures the shown frame with the band in the fields, unless it is the one measured last.
+    fn measure_shown_frame(
+        &mut self,
+        ctx: &egui::Context,
+        shown: usize,
+        frames: usize,
+        header: &Header,
+        frame: &Frame,
+    ) {
         let key = (
-            run.frame,
-            run.frames.len(),
+            shown,
+            frames,
             [
                 self.low_fraction.to_bits(),
                 self.low_m.to_bits(),
@@ -306,7 +348,7 @@ impl SilhouettesView {
                         .collect();
                     self.textures = views
                         .iter()
-                        .map(|v| texture(ui.ctx(), v.view, &overlay_unlabelled(v)))
+                        .map(|v| texture(ctx, v.view, &overlay_unlabelled(v)))
                         .collect();
                     self.labels = views
                         .iter()
@@ -346,7 +388,7 @@ impl SilhouettesView {
                                 imaging.half_width_m,
                             );
                             let grey = image::DynamicImage::ImageLuma8(s.image).to_rgb8();
-                            texture(ui.ctx(), view, &grey)
+                            texture(ctx, view, &grey)
                         })
                         .collect();
                     self.labels = vec![None; self.textures.len()];
@@ -354,79 +396,107 @@ impl SilhouettesView {
                 }
             }
         }
-        match &self.angles {
-            Ok(a) if !a.is_empty() => {
-                let mean = a.iter().map(|x| x.1).sum::<f64>() / a.len() as f64;
-                if let Some(g) = &self.summary {
-                    ui.heading(format!(
-                        "θ = {:.2}° ± {:.2}° (flank SD) over {} flanks at t = {:.2} s; the paper's +X/+Z views: {mean:.2}°",
-                        g.angle_deg,
-                        g.flank_sd_deg,
-                        g.azimuth_flanks.len(),
-                        frame.time_s
-                    ))
-                    .on_hover_text(
-                        "θ = atan|k| (Eq. 11): the mean of every flank of every azimuth ([imaging] azimuths); the paper's angle is the mean of the four flanks seen from +X and +Z",
-                    );
-                    azimuth_plot(ui, g, &self.exports);
-                }
-                egui::Grid::new("angles").striped(true).show(ui, |ui| {
-                    ui.label("flank");
-                    ui.label("θ (°)");
-                    ui.label("R²");
+    }
+
+    /// The numbers and plots beside the pictures: the flank angles of the paper's views with their fits'
+    /// R², every azimuth's flanks, and the recording's time series.
+    fn details_ui(&self, ui: &mut egui::Ui, now: f64) {
+        if let Ok(a) = &self.angles
+            && !a.is_empty()
+        {
+            egui::Grid::new("angles").striped(true).show(ui, |ui| {
+                ui.label("flank");
+                ui.label("θ (°)");
+                ui.label("R²");
+                ui.end_row();
+                for (name, deg, r2) in a {
+                    ui.label(name);
+                    ui.label(format!("{deg:.2}"));
+                    if *r2 < POOR_FIT_R2 {
+                        ui.colored_label(
+                            ui.visuals().warn_fg_color,
+                            format!("{r2:.3}: not a straight flank, check the band and the frame"),
+                        );
+                    } else {
+                        ui.label(format!("{r2:.3}"));
+                    }
                     ui.end_row();
-                    for (name, deg, r2) in a {
-                        ui.label(name);
-                        ui.label(format!("{deg:.2}"));
-                        if *r2 < POOR_FIT_R2 {
-                            ui.colored_label(
-                                ui.visuals().warn_fg_color,
-                                format!(
-                                    "{r2:.3}: not a straight flank, check the band and the frame"
-                                ),
-                            );
-                        } else {
-                            ui.label(format!("{r2:.3}"));
-                        }
-                        ui.end_row();
+                }
+            });
+        }
+        if let Some(g) = &self.summary {
+            azimuth_plot(ui, g, &self.exports);
+        }
+        self.time_series_ui(ui, now);
+        if let Some(m) = self.exports.get() {
+            ui.label(m);
+        }
+    }
+
+    /// The two pictures, each whole: one above the other or side by side, whichever shows them larger in
+    /// the space left; a band line dragged up or down moves that edge of the band.
+    fn pictures_ui(&mut self, ui: &mut egui::Ui) {
+        let sizes: Vec<egui::Vec2> = self.textures.iter().map(|t| t.size_vec2()).collect();
+        if sizes.is_empty() {
+            return;
+        }
+        let label_h = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
+        let gap = ui.spacing().item_spacing;
+        let avail = ui.available_size();
+        let n = sizes.len() as f32;
+        let (sum_w, sum_h) = sizes
+            .iter()
+            .fold((0.0, 0.0), |(w, h), s| (w + s.x, h + s.y));
+        let max_w = sizes.iter().fold(0.0_f32, |m, s| m.max(s.x));
+        let max_h = sizes.iter().fold(0.0_f32, |m, s| m.max(s.y));
+        let stacked = ((avail.x / max_w).min((avail.y - n * (label_h + gap.y)) / sum_h)).max(0.0);
+        let beside = (((avail.x - (n - 1.0) * gap.x) / sum_w)
+            .min((avail.y - label_h - gap.y) / max_h))
+        .max(0.0);
+        let scale = stacked.max(beside).min(MAX_PICTURE_SCALE);
+        let layout = if beside > stacked {
+            egui::Layout::left_to_right(egui::Align::Min)
+        } else {
+            egui::Layout::top_down(egui::Align::Min)
+        };
+        let mut dragged_to: Option<(usize, f64)> = None;
+        ui.with_layout(layout, |ui| {
+            for (k, (t, name)) in self.textures.iter().zip(["+X", "+Z"]).enumerate() {
+                ui.vertical(|ui| {
+                    ui.label(format!("from {name}: drag a band line to move it"))
+                        .on_hover_text(
+                            "this view's two flanks and their mean; the heap's θ above is the mean over every azimuth",
+                        );
+                    let size = t.size_vec2();
+                    let resp = ui.add(
+                        egui::Image::new((t.id(), size * scale)).sense(egui::Sense::drag()),
+                    );
+                    self.picture_rects.push((resp.rect, ui.clip_rect()));
+                    if let Some(Some(l)) = self.labels.get(k) {
+                        write_angles(ui, resp.rect, &l.flanks, l.mean_deg, name);
+                    }
+                    if let (true, Some(pos), Some(g)) = (
+                        resp.dragged(),
+                        resp.interact_pointer_pos(),
+                        self.geometry.get(k),
+                    ) {
+                        let row = f64::from((pos.y - resp.rect.top()) / resp.rect.height() * size.y);
+                        dragged_to = Some((k, (f64::from(g.1) + 0.5 - row) * g.0));
                     }
                 });
             }
-            Ok(_) => {}
-            Err(e) => {
-                ui.colored_label(egui::Color32::LIGHT_RED, format!("no measurement: {e}"));
-            }
-        }
-        egui::ScrollArea::vertical().show(ui, |ui| {
-            let mut dragged_to: Option<(usize, f64)> = None;
-            for (k, (t, name)) in self.textures.iter().zip(["from +X", "from +Z"]).enumerate() {
-                ui.label(format!(
-                    "{name}: this view's two flanks and their mean (the heap's θ is the mean over every azimuth, above); drag a band line up or down to move it"
-                ));
-                let size = t.size_vec2();
-                let w = ui.available_width().min(size.x * 2.0);
-                let resp = ui.add(
-                    egui::Image::new((t.id(), egui::vec2(w, w * size.y / size.x)))
-                        .sense(egui::Sense::drag()),
-                );
-                if let Some(Some(l)) = self.labels.get(k) {
-                    write_angles(ui, resp.rect, &l.flanks, l.mean_deg, &name[5..]);
-                }
-                if let (true, Some(pos), Some(g)) = (
-                    resp.dragged(),
-                    resp.interact_pointer_pos(),
-                    self.geometry.get(k),
-                ) {
-                    let row = f64::from((pos.y - resp.rect.top()) / resp.rect.height() * size.y);
-                    dragged_to = Some((k, (f64::from(g.1) + 0.5 - row) * g.0));
-                }
-            }
-            if let Some((k, h)) = dragged_to {
-                self.drag_to(k, h);
-            }
         });
+        if let Some((k, h)) = dragged_to {
+            self.drag_to(k, h);
+        }
     }
 }
+
+/// The largest magnification of a picture's pixels (beyond it a small heap's pixels only get coarser).
+const MAX_PICTURE_SCALE: f32 = 4.0;
+
+/// Height of each plot beside the pictures, points.
+const PLOT_HEIGHT: f32 = 150.0;
 
 /// The angles written over one picture.
 #[derive(Clone)]
