@@ -930,3 +930,44 @@ fn the_whole_silhouette_shows_at_1280_by_800_and_at_zoom_1_5() {
         }
     }
 }
+
+/// Two values out of range are both flagged at once, each in its own row, and no field below them moves
+/// (a click aimed at one lands on it).
+#[test]
+fn every_invalid_value_shows_at_once_and_no_field_moves() {
+    let mut h = harness();
+    let before = h.get_by_label("N clumps").rect();
+    h.get_by_label("ν_coal").set_value_accesskit(0.7);
+    h.run();
+    h.get_by_label("ρ_coal").set_value_accesskit(-1500.0);
+    h.run_steps(2);
+    for shown in [
+        "materials.coal.poisson = 0.7 is out of range",
+        "materials.coal.density_kg_m3 = -1500 is out of range",
+        "2 values are out of range",
+    ] {
+        assert!(
+            h.query_all_by_label_contains(shown).next().is_some(),
+            "{shown}"
+        );
+    }
+    assert_eq!(h.get_by_label("N clumps").rect(), before, "the form moved");
+    // Fixing one leaves the other flagged, and the form still in place.
+    h.get_by_label("ν_coal").set_value_accesskit(0.3);
+    h.run_steps(2);
+    assert!(
+        h.query_all_by_label_contains("materials.coal.poisson = 0.7")
+            .next()
+            .is_none()
+    );
+    assert!(
+        h.query_all_by_label_contains("1 value is out of range")
+            .next()
+            .is_some()
+    );
+    assert_eq!(h.get_by_label("N clumps").rect(), before, "the form moved");
+    assert!(
+        h.state().runnable_preset().is_err(),
+        "the app never runs an invalid preset"
+    );
+}

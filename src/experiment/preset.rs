@@ -385,20 +385,26 @@ impl Preset {
         Ok(LoadedPreset { preset, file, dir })
     }
 
-    /// Checks every value against its physical range.
+    /// Checks every value against its physical range: the first value out of range, if any.
     pub fn validate(&self, file: &str) -> Result<(), PresetError> {
-        let bad = |key: &str, value: String, allowed: &str| PresetError::OutOfRange {
-            file: file.to_string(),
-            key: key.to_string(),
-            value,
-            allowed: allowed.to_string(),
-        };
-        for field in FIELDS {
-            if !field.is_allowed(self) {
-                return Err(bad(field.key, field.value(self).to_string(), field.allowed));
-            }
+        match self.problems(file).into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(()),
         }
-        Ok(())
+    }
+
+    /// Every value out of its physical range, in the table's order (the app flags them all at once).
+    pub fn problems(&self, file: &str) -> Vec<PresetError> {
+        FIELDS
+            .iter()
+            .filter(|field| !field.is_allowed(self))
+            .map(|field| PresetError::OutOfRange {
+                file: file.to_string(),
+                key: field.key.to_string(),
+                value: field.value(self).to_string(),
+                allowed: field.allowed.to_string(),
+            })
+            .collect()
     }
 
     /// The contact model this preset asks for.

@@ -10,18 +10,21 @@ use crate::experiment::preset_fields::{Choice, FIELDS, Field, Kind, Section};
 #[derive(Default)]
 pub struct ParamsView;
 
-/// Shows the view.
+/// Shows the view: one status line that is always there (so an error never moves the fields), then the
+/// table, every value out of range flagged in its own row at once.
 pub fn ui(app: &mut App, ui: &mut egui::Ui) {
-    let error_key = match &app.preset_error {
-        Some(PresetError::OutOfRange { key, .. }) => Some(key.clone()),
-        _ => None,
-    };
+    let problems = app.preset.problems("preset");
+    let refused: Vec<&str> = problems
+        .iter()
+        .filter_map(|e| match e {
+            PresetError::OutOfRange { key, .. } => Some(key.as_str()),
+            _ => None,
+        })
+        .collect();
     let mut edited = false;
     let locked = app.preset_text_unreadable();
+    status_line(ui, &refused, app.preset_error.as_ref());
     egui::ScrollArea::vertical().show(ui, |ui| {
-        if let Some(e) = &app.preset_error {
-            ui.colored_label(ui.visuals().error_fg_color, e.to_string());
-        }
         if locked {
             // Editing the table would write the last readable preset over the text being fixed.
             ui.colored_label(
@@ -40,14 +43,8 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
                         edited |= choices(ui, &mut app.preset);
                     }
                     for field in FIELDS.iter().filter(|f| f.section == section) {
-                        edited |= field_row(ui, &mut app.preset, field, error_key.as_deref());
-                        if error_key.as_deref() == Some(field.key)
-                            && let Some(e) = &app.preset_error
-                        {
-                            ui.label("");
-                            ui.colored_label(egui::Color32::LIGHT_RED, e.to_string());
-                            ui.end_row();
-                        }
+                        let bad = refused.contains(&field.key);
+                        edited |= field_row(ui, &mut app.preset, field, bad);
                     }
                 });
         }
@@ -81,14 +78,34 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
     }
 }
 
-/// One row of the table (symbol, value, unit, key; the key in red when it is the refused one); true when
-/// the value changed.
-fn field_row(
-    ui: &mut egui::Ui,
-    preset: &mut Preset,
-    field: &Field,
-    error_key: Option<&str>,
-) -> bool {
+/// The line above the table: how many values are refused and which, or that every value is allowed;
+/// one line whatever it says.
+fn status_line(ui: &mut egui::Ui, refused: &[&str], error: Option<&PresetError>) {
+    let text = match (refused, error) {
+        ([], None) => {
+            ui.add(egui::Label::new(
+                egui::RichText::new("Every value is within its range.").weak(),
+            ));
+            return;
+        }
+        ([], Some(e)) => e.to_string(),
+        ([one], _) => format!(
+            "1 value is out of range, marked in its row: {one}; no run starts until it is fixed"
+        ),
+        (many, _) => format!(
+            "{} values are out of range, each marked in its row: {}; no run starts until they are fixed",
+            many.len(),
+            many.join(", ")
+        ),
+    };
+    ui.add(
+        egui::Label::new(egui::RichText::new(text).color(ui.visuals().error_fg_color)).truncate(),
+    );
+}
+
+/// One row of the table (symbol, value, unit, key; in its last column the refusal, in red, when the value
+/// is out of range, on the same line so that no row below moves); true when the value changed.
+fn field_row(ui: &mut egui::Ui, preset: &mut Preset, field: &Field, bad: bool) -> bool {
     let label = ui
         .label(field.symbol)
         .on_hover_text(format!("{} (allowed: {})", field.help, field.allowed));
@@ -125,20 +142,30 @@ fn field_row(
         ui.data_mut(|d| d.remove::<String>(not_a_number));
     }
     ui.label(field.unit);
-    let key = egui::RichText::new(field.key);
+    let error = ui.visuals().error_fg_color;
+    let one_line =
+        |text: egui::RichText| egui::Label::new(text).wrap_mode(egui::TextWrapMode::Extend);
     if let Some(text) = ui.data(|d| d.get_temp::<String>(not_a_number)) {
-        ui.colored_label(
-            egui::Color32::LIGHT_RED,
-            format!(
+        ui.add(one_line(
+            egui::RichText::new(format!(
                 "“{text}” is not a number: {} keeps {}",
                 field.key,
                 field.value(preset)
-            ),
-        );
-    } else if error_key == Some(field.key) {
-        ui.colored_label(egui::Color32::LIGHT_RED, key);
+            ))
+            .color(error),
+        ));
+    } else if bad {
+        ui.add(one_line(
+            egui::RichText::new(format!(
+                "{} = {} is out of range (allowed: {})",
+                field.key,
+                field.value(preset),
+                field.allowed
+            ))
+            .color(error),
+        ));
     } else {
-        ui.label(key.weak());
+        ui.add(one_line(egui::RichText::new(field.key).weak()));
     }
     ui.end_row();
     changed
