@@ -971,3 +971,46 @@ fn every_invalid_value_shows_at_once_and_no_field_moves() {
         "the app never runs an invalid preset"
     );
 }
+
+/// A table edit rewrites only the value edited, in place: the file's comments, order and number
+/// spellings stay, a number is written as typed, and a value the file left to its default is added to
+/// its table.
+#[test]
+fn editing_a_field_keeps_the_files_comments_and_spellings() {
+    let mut h = harness();
+    let original = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/presets/demo-fast.toml"
+    ))
+    .unwrap();
+    h.state_mut().set_preset_text(original.clone());
+    h.run();
+    h.get_by_label("ν_coal").set_value_accesskit(0.25);
+    h.run();
+    let text = h.state().state.preset_text.clone();
+    let changed: Vec<(&str, &str)> = original
+        .lines()
+        .zip(text.lines())
+        .filter(|(a, b)| a != b)
+        .collect();
+    assert_eq!(changed, [("poisson = 0.3", "poisson = 0.25")], "{text}");
+    assert_eq!(original.lines().count(), text.lines().count());
+    // The comment after an edited value stays, and a large real keeps its exponent.
+    h.get_by_label("G_coal").set_value_accesskit(3e6);
+    h.run();
+    let text = h.state().state.preset_text.clone();
+    assert!(
+        text.contains("shear_modulus_pa = 3e6    # softened 100 x (paper: 2e8)"),
+        "{text}"
+    );
+    // A value the file did not hold goes into its table, and reads back.
+    h.get_by_label("pixel").set_value_accesskit(0.0006);
+    h.run();
+    let text = h.state().state.preset_text.clone();
+    assert!(text.contains("pixel_m = 0.0006"), "{text}");
+    assert!(text.starts_with(&original.lines().take(8).collect::<Vec<_>>().join("\n")));
+    let back = repose::experiment::preset::Preset::parse(&text, "edited", &[]).unwrap();
+    assert_eq!(back.imaging.pixel_m, 0.0006);
+    assert_eq!(back.materials.coal.poisson, 0.25);
+    assert_eq!(back, h.state().preset);
+}

@@ -14,6 +14,7 @@ pub mod lift;
 pub mod particle_file;
 pub mod preset;
 pub mod preset_fields;
+pub mod preset_text;
 pub mod recording;
 pub mod replicates;
 pub mod run;

@@ -19,6 +19,7 @@ use super::silhouettes::SilhouettesView;
 use super::validate::ValidateView;
 use crate::experiment::preset::{LoadedPreset, Preset, PresetError};
 use crate::experiment::preset_fields::Field;
+use crate::experiment::preset_text;
 
 /// The built-in presets, so the app works from any folder.
 pub const PAPER_PRESET: &str = include_str!("../../presets/paper-anthracite.toml");
@@ -406,7 +407,11 @@ impl App {
             Ok(()) => self.preset_error = None,
             Err(e) => self.preset_error = Some(e),
         }
-        if let Ok(text) = toml::to_string_pretty(&self.preset) {
+        // The text keeps its comments and spellings; only a text that cannot be read (the table is then
+        // locked, so this is a fallback) is written afresh.
+        let text = preset_text::with_values_of(&self.state.preset_text, &self.preset)
+            .or_else(|_| toml::to_string_pretty(&self.preset));
+        if let Ok(text) = text {
             self.state.preset_text = text;
         }
         self.state.dirty = true;
