@@ -8,6 +8,7 @@ use eframe::egui;
 use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, Points};
 
 use super::jobs::Job;
+use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 use crate::doe::sequential::{Observation, RoundFit, Settings, fit};
 use crate::experiment::calibration::{
@@ -500,7 +501,7 @@ impl CalibrateView {
                     s.factor
                 ));
                 let shown = ui.scope(|ui| {
-                    Plot::new("calibrate-convergence")
+                    readable(Plot::new("calibrate-convergence"))
                         .width(width)
                         .height(height)
                         .legend(Legend::default().position(egui_plot::Corner::RightTop))
@@ -555,7 +556,7 @@ impl CalibrateView {
             ui.vertical(|ui| {
                 ui.label("every lift, the fit and the target ± its SD");
                 let shown = ui.scope(|ui| {
-                    Plot::new("calibrate-response")
+                    readable(Plot::new("calibrate-response"))
                         .width(width)
                         .height(height)
                         .legend(Legend::default().position(egui_plot::Corner::LeftTop))

@@ -11,6 +11,7 @@ use egui_plot::{
 
 use super::jobs::Job;
 use super::path_field::{PathField, Purpose};
+use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 use crate::doe::analysis::{Analysis, Dataset};
 use crate::doe::calibrate::{Request, SolveFor, Target, analyse, solve_into};
@@ -766,7 +767,7 @@ impl DesignView {
         let residuals = fitted_and_residuals(&data, &a.regression);
         ui.horizontal(|ui| {
             let shown = ui.scope(|ui| {
-                Plot::new("main-effects")
+                readable(Plot::new("main-effects"))
                     .width(300.0)
                     .height(200.0)
                     .legend(Legend::default())
@@ -814,7 +815,7 @@ impl DesignView {
                 },
             );
             let shown = ui.scope(|ui| {
-                Plot::new("residuals")
+                readable(Plot::new("residuals"))
                     .width(300.0)
                     .height(200.0)
                     .legend(Legend::default())
@@ -891,7 +892,7 @@ impl DesignView {
             move |u: f64, v: f64| fitted_at(&regression, &hover_names, (ia, u), (ib, v), &fixed);
         let solved = self.solved_point(&names, ia, ib);
         ui.horizontal(|ui| {
-            Plot::new("surface")
+            readable(Plot::new("surface"))
                 .width(440.0)
                 .height(320.0)
                 .x_axis_label(na.as_str())
@@ -954,7 +955,7 @@ impl DesignView {
                         );
                     }
                 });
-            Plot::new("surface-colour-bar")
+            readable(Plot::new("surface-colour-bar"))
                 .width(70.0)
                 .height(320.0)
                 .show_x(false)

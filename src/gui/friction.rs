@@ -3,6 +3,7 @@
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, Points};
 
+use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 
 use super::jobs::Job;
@@ -136,7 +137,7 @@ impl FrictionView {
             ui.label(m);
         }
         let shown = ui.scope(|ui| {
-            Plot::new("tilt-angles")
+            readable(Plot::new("tilt-angles"))
                 .height(180.0)
                 .legend(Legend::default())
                 .x_axis_label("test")

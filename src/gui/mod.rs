@@ -8,6 +8,7 @@ mod jobs;
 mod params;
 mod path_field;
 mod photo;
+mod plot_axes;
 mod plot_export;
 mod presets;
 mod run_view;

@@ -7,6 +7,7 @@ use eframe::egui;
 
 use super::jobs::Job;
 use super::path_field::{PathField, Purpose};
+use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 use super::scene::{self, Camera, ColourBy, SceneCache};
 use crate::experiment::heap::{HeapImaging, apex_profile, frame_spheres};
@@ -429,7 +430,7 @@ impl RunView {
                         }
                     });
                 let shown = cols[1].scope(|ui| {
-                    egui_plot::Plot::new("finished-profiles")
+                    readable(egui_plot::Plot::new("finished-profiles"))
                         .height(160.0)
                         .legend(egui_plot::Legend::default())
                         .data_aspect(1.0)

@@ -6,6 +6,7 @@ use eframe::egui;
 use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, Points, VLine};
 
 use super::labelled_drag;
+use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 use super::run_view::RunView;
 use crate::experiment::frame_series::FrameSeries;
@@ -159,7 +160,7 @@ impl SilhouettesView {
         let exports = &self.exports;
         let measured = &self.measured;
         let shown = ui.scope(|ui| {
-            Plot::new("heap-top-and-speed")
+            readable(Plot::new("heap-top-and-speed"))
                 .height(PLOT_HEIGHT)
                 .legend(Legend::default())
                 .x_axis_label("time (s)")
@@ -185,7 +186,7 @@ impl SilhouettesView {
             },
         );
         let shown = ui.scope(|ui| {
-            Plot::new("angle-over-time")
+            readable(Plot::new("angle-over-time"))
                 .height(PLOT_HEIGHT)
                 .legend(Legend::default())
                 .x_axis_label("time (s)")
@@ -580,7 +581,7 @@ fn azimuth_plot(ui: &mut egui::Ui, g: &HeapAngles, exports: &ExportMessage) {
             .collect()
     };
     let shown = ui.scope(|ui| {
-        Plot::new("flank-vs-azimuth")
+        readable(Plot::new("flank-vs-azimuth"))
             .height(160.0)
             .legend(Legend::default())
             .x_axis_label("azimuth of the view (°)")

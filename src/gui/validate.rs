@@ -3,6 +3,7 @@
 use eframe::egui;
 use egui_plot::{GridMark, Legend, Line, Plot, Points};
 
+use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 
 use super::app::AppState;
@@ -130,7 +131,7 @@ impl ValidateView {
         }
         // x: 1 for the real tests, 2 for the simulated heaps, named on the axis.
         let shown = ui.scope(|ui| {
-            Plot::new("validate")
+            readable(Plot::new("validate"))
                 .height(220.0)
                 .legend(Legend::default())
                 .x_axis_label("")
