@@ -1014,3 +1014,93 @@ fn editing_a_field_keeps_the_files_comments_and_spellings() {
     assert_eq!(back.materials.coal.poisson, 0.25);
     assert_eq!(back, h.state().preset);
 }
+
+/// The 3-D view zooms onto the point under the pointer (the heap stays under it and in view after ten
+/// wheel notches), pans with a right-drag, and a double-click brings the whole view back.
+#[test]
+fn the_3d_view_zooms_at_the_pointer_and_pans() {
+    let mut h = harness();
+    tiny_demo(&mut h);
+    open(&mut h, "Run");
+    h.get_by_label("Run lift").click();
+    h.run_steps(2);
+    step_until(
+        &mut h,
+        Duration::from_secs(120),
+        "the tiny run did not finish",
+        |a| a.run.result.is_some(),
+        |_| {},
+    );
+    h.run_steps(2);
+    let (rect, heap, scale) = h.state().run.scene_shown().unwrap();
+    assert!(rect.contains(heap));
+    h.hover_at(heap);
+    h.run();
+    for _ in 0..10 {
+        h.event(egui::Event::MouseWheel {
+            unit: egui::MouseWheelUnit::Line,
+            delta: egui::vec2(0.0, 1.0),
+            phase: egui::TouchPhase::Move,
+            modifiers: egui::Modifiers::NONE,
+            source: egui::MouseWheelSource::Wheel,
+        });
+        h.run_steps(3);
+    }
+    h.run_steps(60);
+    let (_, zoomed_heap, zoomed) = h.state().run.scene_shown().unwrap();
+    assert!(
+        zoomed > 2.0 * scale,
+        "zoomed from {scale} to {zoomed} points/m"
+    );
+    assert!(
+        zoomed_heap.distance(heap) < 2.0,
+        "the heap moved from {heap:?} to {zoomed_heap:?}"
+    );
+    // A right-drag pans the picture with the pointer.
+    let to = heap + egui::vec2(80.0, -40.0);
+    h.event(egui::Event::PointerButton {
+        pos: heap,
+        button: egui::PointerButton::Secondary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run();
+    for k in 1..=8 {
+        h.event(egui::Event::PointerMoved(
+            heap + (to - heap) * (k as f32 / 8.0),
+        ));
+        h.run();
+    }
+    h.event(egui::Event::PointerButton {
+        pos: to,
+        button: egui::PointerButton::Secondary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run();
+    let (_, panned, _) = h.state().run.scene_shown().unwrap();
+    assert!(
+        panned.distance(to) < 12.0,
+        "panned to {panned:?}, pointer at {to:?}"
+    );
+    // A double-click goes back to the framed view (its four events in one frame: the harness's frames are
+    // a quarter second apart, longer than a double-click).
+    h.event(egui::Event::PointerMoved(to));
+    h.run();
+    let button = |pressed| egui::Event::PointerButton {
+        pos: to,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    h.input_mut()
+        .events
+        .extend([button(true), button(false), button(true), button(false)]);
+    h.step();
+    h.run_steps(2);
+    let (_, back, back_scale) = h.state().run.scene_shown().unwrap();
+    assert!(
+        (back_scale - scale).abs() < 1e-3 * scale && back.distance(heap) < 0.5,
+        "after a double-click: {back:?} at {back_scale} points/m, framed {heap:?} at {scale}"
+    );
+}

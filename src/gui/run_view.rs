@@ -160,6 +160,12 @@ impl RunView {
         self.camera.yaw += angle_rad;
     }
 
+    /// Where the 3-D view was drawn last: its rectangle, the plate's centre on screen, and points per
+    /// metre.
+    pub fn scene_shown(&self) -> Option<(egui::Rect, egui::Pos2, f32)> {
+        self.scene_cache.shown
+    }
+
     /// Stops the running lift.
     pub fn cancel(&mut self) {
         if let Some(j) = &self.job {

@@ -1,5 +1,6 @@
 //! A small orthographic 3D view of a recorded frame: shaded spheres, the plate and the cylinder outlines.
-//! Drag to orbit, scroll to zoom.
+//! Drag to orbit, right-drag (or Shift+drag) to pan, scroll to zoom at the pointer, double-click for the
+//! whole view.
 //!
 //! The spheres are rasterised on the CPU into one texture, and only when the frame, the camera or the size
 //! changes: thousands of anti-aliased circles are too slow to tessellate every frame on a software GL.
@@ -37,6 +38,8 @@ pub struct Camera {
     pub pitch: f32,
     /// Magnification relative to fitting the plate.
     pub zoom: f32,
+    /// Shift of the picture from its framed place, points (a pan, or a zoom kept on the pointer).
+    pub pan: Vec2,
 }
 
 impl Default for Camera {
@@ -45,6 +48,7 @@ impl Default for Camera {
             yaw: 0.6,
             pitch: 0.35,
             zoom: 1.0,
+            pan: Vec2::ZERO,
         }
     }
 }
@@ -56,6 +60,7 @@ impl Camera {
             yaw: 0.0,
             pitch: 0.0,
             zoom: 1.0,
+            pan: Vec2::ZERO,
         }
     }
 
@@ -65,6 +70,7 @@ impl Camera {
             yaw: std::f32::consts::FRAC_PI_2,
             pitch: 0.0,
             zoom: 1.0,
+            pan: Vec2::ZERO,
         }
     }
 
@@ -74,6 +80,7 @@ impl Camera {
             yaw: 0.0,
             pitch: MAX_PITCH,
             zoom: 1.0,
+            pan: Vec2::ZERO,
         }
     }
 
@@ -90,9 +97,9 @@ impl Camera {
 /// The steepest look down, rad (just short of straight down, where the orbit's basis degenerates).
 const MAX_PITCH: f32 = 1.55;
 
-/// What a rasterised scene depends on: frame time, camera (yaw, pitch, zoom bits), colouring, size, and
-/// whether it was drawn at the moving-camera resolution.
-type SceneKey = (u64, [u32; 3], ColourBy, [u32; 2], bool);
+/// What a rasterised scene depends on: frame time, camera (yaw, pitch, zoom, pan bits), colouring, size,
+/// and whether it was drawn at the moving-camera resolution.
+type SceneKey = (u64, [u32; 5], ColourBy, [u32; 2], bool);
 
 /// The rasterised spheres of the last drawn frame.
 #[derive(Default)]
@@ -103,6 +110,9 @@ pub struct SceneCache {
     picture: Option<Arc<egui::ColorImage>>,
     /// The speed colour scale's top for the cached frame, m/s.
     v_max: f32,
+    /// Where the last frame was drawn: the view's rectangle, the plate's centre on screen, and points per
+    /// metre.
+    pub shown: Option<(egui::Rect, Pos2, f32)>,
 }
 
 impl SceneCache {
@@ -173,18 +183,31 @@ pub fn show(
     cache: &mut SceneCache,
 ) {
     let size = ui.available_size().max(Vec2::new(200.0, 200.0));
-    let (resp, painter) = ui.allocate_painter(size, egui::Sense::drag());
-    if resp.dragged() {
+    let (resp, painter) = ui.allocate_painter(size, egui::Sense::click_and_drag());
+    let rect = resp.rect;
+    let panning = resp.dragged_by(egui::PointerButton::Secondary)
+        || resp.dragged_by(egui::PointerButton::Middle)
+        || (resp.dragged_by(egui::PointerButton::Primary) && ui.input(|i| i.modifiers.shift));
+    if panning {
+        camera.pan += resp.drag_delta();
+    } else if resp.dragged_by(egui::PointerButton::Primary) {
         let d = resp.drag_delta();
         camera.yaw -= d.x * 0.01;
         camera.pitch = (camera.pitch + d.y * 0.01).clamp(-0.2, MAX_PITCH);
     }
-    if resp.hovered() {
-        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-        camera.zoom = (camera.zoom * (1.0 + scroll * 0.002)).clamp(0.3, 20.0);
+    if resp.double_clicked() {
+        // Back to the framed plate and cylinder, from the same direction.
+        camera.zoom = 1.0;
+        camera.pan = Vec2::ZERO;
     }
-    let rect = resp.rect;
+    if let Some(pointer) = resp.hover_pos() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            zoom_at(header, camera, rect, pointer, 1.0 + scroll * 0.002);
+        }
+    }
     let proj = framing(header, camera, rect);
+    cache.shown = Some((rect, proj.at(Vec3::ZERO), proj.scale));
     let line = |a: Vec3, b: Vec3, c: Color32| {
         painter.line_segment([proj.at(a), proj.at(b)], Stroke::new(1.0, c))
     };
@@ -192,6 +215,8 @@ pub fn show(
         camera.yaw.to_bits(),
         camera.pitch.to_bits(),
         camera.zoom.to_bits(),
+        camera.pan.x.to_bits(),
+        camera.pan.y.to_bits(),
     ];
     let moving = cache.key.is_some_and(|k| k.1 != view);
     let key = (
@@ -250,7 +275,7 @@ pub fn show(
     painter.text(
         rect.left_top() + Vec2::new(8.0, 8.0),
         egui::Align2::LEFT_TOP,
-        "drag: orbit · scroll: zoom",
+        "drag: orbit · right-drag or Shift+drag: pan · scroll: zoom at the pointer · double-click: whole view",
         egui::FontId::proportional(12.0),
         Color32::GRAY,
     );
@@ -259,6 +284,23 @@ pub fn show(
         speed_scale(&painter, rect, cache.v_max);
     }
 }
+
+/// Zooms by `factor` keeping the point under `pointer` where it is on screen.
+fn zoom_at(header: &Header, camera: &mut Camera, rect: egui::Rect, pointer: Pos2, factor: f32) {
+    let before = framing(header, camera, rect);
+    let zoom = (camera.zoom * factor).clamp(MIN_ZOOM, MAX_ZOOM);
+    let k = zoom / camera.zoom;
+    camera.zoom = zoom;
+    let after = framing(header, camera, rect);
+    // The projected point under the pointer, (pointer − centre) / scale, lands at
+    // after.centre + (pointer − before.centre)·k: shift it back onto the pointer.
+    let lands = after.centre + (pointer - before.centre) * k;
+    camera.pan += pointer - lands;
+}
+
+/// The zoom's range: from a third of the framed view to a single lump filling it.
+const MIN_ZOOM: f32 = 0.3;
+const MAX_ZOOM: f32 = 40.0;
 
 /// The projection that fits the plate and the cylinder at its start (the box of the plate's square up to
 /// 1.2 cylinder heights) in `rect` from the camera's direction, at the camera's zoom.
@@ -290,7 +332,7 @@ fn framing(header: &Header, camera: &Camera, rect: egui::Rect) -> Projection {
         right,
         up,
         forward,
-        centre: rect.center() - 0.5 * (lo + hi) * scale,
+        centre: rect.center() - 0.5 * (lo + hi) * scale + camera.pan,
         scale,
     }
 }
