@@ -1104,3 +1104,86 @@ fn the_3d_view_zooms_at_the_pointer_and_pans() {
         "after a double-click: {back:?} at {back_scale} points/m, framed {heap:?} at {scale}"
     );
 }
+
+/// The status bar's rate counts the last second's redraws, not the idle time before them.
+#[test]
+fn the_status_bar_rate_is_the_recent_redraws() {
+    let mut h = harness();
+    h.run();
+    std::thread::sleep(Duration::from_secs(3));
+    for _ in 0..20 {
+        std::thread::sleep(Duration::from_millis(20));
+        h.step();
+    }
+    let rate = h.state().redraws_per_s().unwrap();
+    assert!(rate > 25.0, "{rate} redraws/s for a frame every 20 ms");
+    assert!(
+        h.query_all_by_label_contains("redraws/s").next().is_some(),
+        "the rate is shown"
+    );
+}
+
+/// Every text the painter wrote (kittest sees no other), with the rectangle it covers, and every filled
+/// rectangle.
+fn painted(h: &Harness<'static, App>) -> (Vec<(String, egui::Rect)>, Vec<egui::Rect>) {
+    fn walk(shape: &egui::Shape, out: &mut (Vec<(String, egui::Rect)>, Vec<egui::Rect>)) {
+        match shape {
+            egui::Shape::Text(t) => out
+                .0
+                .push((t.galley.text().to_string(), t.visual_bounding_rect())),
+            egui::Shape::Rect(r) if r.fill.a() > 0 => out.1.push(r.rect),
+            egui::Shape::Vec(v) => v.iter().for_each(|s| walk(s, out)),
+            _ => {}
+        }
+    }
+    let mut out = (Vec::new(), Vec::new());
+    for c in &h.output().shapes {
+        walk(&c.shape, &mut out);
+    }
+    out
+}
+
+/// The phase names under the Run view's timeline fit in their stretch of the bar, even when the last
+/// phase is short: none runs past its stretch or is cut off at the bar's end.
+#[test]
+fn the_timeline_phase_names_are_never_cut_off() {
+    let mut h = harness();
+    tiny_demo(&mut h);
+    open(&mut h, "Run");
+    h.get_by_label("Run lift").click();
+    h.run_steps(2);
+    step_until(
+        &mut h,
+        Duration::from_secs(120),
+        "the tiny run did not finish",
+        |a| a.run.result.is_some(),
+        |_| {},
+    );
+    // The settle after the lift made as short as a real lift's can be: its last 3 % of the time.
+    let frames = &mut h.state_mut().run.frames;
+    let (t0, t1) = (frames[0].time_s, frames[frames.len() - 1].time_s);
+    for f in frames.iter_mut() {
+        if f.phase == 3 {
+            f.phase = 2;
+        }
+        if f.time_s > t1 - 0.03 * (t1 - t0) {
+            f.phase = 3;
+        }
+    }
+    h.run_steps(2);
+    let names = ["fill", "settle", "lift", "settle after lift", "after"];
+    let (texts, rects) = painted(&h);
+    let phases: Vec<_> = texts
+        .into_iter()
+        .filter(|(t, _)| names.contains(&t.as_str()))
+        .collect();
+    assert!(phases.len() >= 3, "{phases:?}");
+    for (text, rect) in &phases {
+        assert!(
+            rects
+                .iter()
+                .any(|r| r.height() < 20.0 && r.expand(0.5).contains_rect(*rect)),
+            "“{text}” at {rect:?} runs past its stretch of the bar"
+        );
+    }
+}

@@ -185,6 +185,8 @@ pub struct App {
     script: Option<Script>,
     frame_times: Vec<f64>,
     last_frame: Option<Instant>,
+    /// When the frames of the last second were drawn (the status bar's redraw rate).
+    recent_frames: std::collections::VecDeque<Instant>,
 }
 
 enum ScriptStep {
@@ -241,6 +243,7 @@ impl App {
             launch,
             script: None,
             frame_times: Vec::new(),
+            recent_frames: std::collections::VecDeque::new(),
             last_frame: None,
         };
         if app.launch.screenshot_dir.is_some() {
@@ -427,9 +430,27 @@ impl App {
         n as f64 / total
     }
 
+    /// Redraws a second over the last second's frames: what the view shows while a lift runs (the app
+    /// draws nothing while idle, so a mean over every frame since launch would count the idle time).
+    /// None with fewer than two frames in that second.
+    pub fn redraws_per_s(&self) -> Option<f64> {
+        let (first, last) = (self.recent_frames.front()?, self.recent_frames.back()?);
+        let span = (*last - *first).as_secs_f64();
+        (self.recent_frames.len() >= 2 && span > 0.0)
+            .then(|| (self.recent_frames.len() - 1) as f64 / span)
+    }
+
     /// Lays out the whole app.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let now = Instant::now();
+        self.recent_frames.push_back(now);
+        while self
+            .recent_frames
+            .front()
+            .is_some_and(|t| (now - *t).as_secs_f64() > 1.0)
+        {
+            self.recent_frames.pop_front();
+        }
         if let Some(last) = self.last_frame {
             self.frame_times.push((now - last).as_secs_f64());
             if self.frame_times.len() > 600 && self.launch.fps_seconds.is_none() {
@@ -478,7 +499,13 @@ impl App {
                 ui.horizontal(|ui| {
                     ui.label(self.run.status_line());
                     ui.separator();
-                    ui.label(format!("{:.0} fps", self.frame_rate()));
+                    let rate = match self.redraws_per_s() {
+                        Some(r) => format!("{r:.0} redraws/s"),
+                        None => "idle".to_string(),
+                    };
+                    ui.label(rate).on_hover_text(
+                        "frames drawn in the last second: the app draws only when something changes",
+                    );
                 });
             });
         egui::CentralPanel::default()

@@ -73,7 +73,7 @@ fn spacer(points: f64) -> impl Fn(GridInput) -> Vec<GridMark> {
 }
 
 /// The smallest of 1, 2, 5 × 10^k that is at least `x` (> 0).
-fn nice_step(x: f64) -> f64 {
+pub(super) fn nice_step(x: f64) -> f64 {
     let p = 10f64.powf(x.log10().floor());
     [1.0, 2.0, 5.0, 10.0]
         .into_iter()

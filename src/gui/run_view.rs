@@ -592,13 +592,25 @@ impl RunView {
             let name = [Phase::Fill, Phase::Settle, Phase::Lift, Phase::Post]
                 .get(phase as usize)
                 .map_or("?", |p| p.name());
-            painter.text(
-                r.left_center() + egui::vec2(3.0, 0.0),
-                egui::Align2::LEFT_CENTER,
-                name,
-                egui::FontId::proportional(10.0),
-                egui::Color32::WHITE,
-            );
+            // The name where it fits in its stretch of the bar, else a shorter one, else none (the
+            // slider's label says the shown frame's phase).
+            let short = if phase == Phase::Post.code() {
+                "after"
+            } else {
+                name
+            };
+            for text in [name, short] {
+                let galley = painter.layout_no_wrap(
+                    text.to_string(),
+                    egui::FontId::proportional(10.0),
+                    egui::Color32::WHITE,
+                );
+                if galley.size().x + 6.0 <= r.width() {
+                    let at = r.left_center() + egui::vec2(3.0, -0.5 * galley.size().y);
+                    painter.galley(at, galley, egui::Color32::WHITE);
+                    break;
+                }
+            }
         }
         let x = x_of(self.frames[self.frame].time_s);
         painter.line_segment(

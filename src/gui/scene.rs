@@ -108,7 +108,7 @@ pub struct SceneCache {
     texture: Option<egui::TextureHandle>,
     /// The last picture drawn at full resolution, for "Save picture" (shared with its texture).
     picture: Option<Arc<egui::ColorImage>>,
-    /// The speed colour scale's top for the cached frame, m/s.
+    /// The speed colour scale's top, m/s (see `steady_scale`).
     v_max: f32,
     /// Where the last frame was drawn: the view's rectangle, the plate's centre on screen, and points per
     /// metre.
@@ -229,10 +229,17 @@ pub fn show(
     if cache.key != Some(key) {
         let resolution = if moving { 0.5 } else { 1.0 };
         // Speeds only for a new picture: a redraw of the cached one needs just their scale.
-        let (speeds, v_max) = body_speeds(frame, previous);
-        cache.v_max = v_max;
+        let (speeds, fastest) = body_speeds(frame, previous);
+        cache.v_max = steady_scale(cache.v_max, fastest);
         let image = rasterise(
-            header, frame, &speeds, v_max, colour, rect, &proj, resolution,
+            header,
+            frame,
+            &speeds,
+            cache.v_max,
+            colour,
+            rect,
+            &proj,
+            resolution,
         );
         let filter = if moving {
             egui::TextureOptions::LINEAR
@@ -334,6 +341,17 @@ fn framing(header: &Header, camera: &Camera, rect: egui::Rect) -> Projection {
         forward,
         centre: rect.center() - 0.5 * (lo + hi) * scale + camera.pan,
         scale,
+    }
+}
+
+/// The speed colour scale's top, m/s: a 1-2-5 value that holds while the fastest body stays between a
+/// quarter of it and it, so the colours keep their meaning from frame to frame and change only when
+/// the flow does (the fill, the lift, the rest).
+fn steady_scale(previous: f32, fastest: f32) -> f32 {
+    if previous > 0.0 && fastest <= previous && fastest >= 0.25 * previous {
+        previous
+    } else {
+        super::plot_axes::nice_step(f64::from(fastest)) as f32
     }
 }
 
@@ -591,6 +609,21 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The colour scale holds while the fastest speed wanders within it, and moves once when the flow
+    /// changes (a fill at 2 m/s, then a lift's 0.03 m/s).
+    #[test]
+    fn the_speed_scale_holds_between_frames() {
+        let mut scale = 0.0;
+        let mut seen = Vec::new();
+        for fastest in [1.7, 1.9, 1.2, 1.95, 0.8, 0.03, 0.05, 0.04, 0.05] {
+            scale = steady_scale(scale, fastest);
+            if seen.last() != Some(&scale) {
+                seen.push(scale);
+            }
+        }
+        assert_eq!(seen, [2.0, 0.05]);
     }
 
     #[test]
