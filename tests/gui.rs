@@ -1187,3 +1187,44 @@ fn the_timeline_phase_names_are_never_cut_off() {
         );
     }
 }
+
+/// Real data in Design: the committed 81-run campaign loads with its regression on screen beside the
+/// plots (the run table scrolls in its own box), the points' means ± SD, the pure error and the lack of
+/// fit shown as `repose analyze` prints them, no p printed as 0.0000, and an "applied" message that
+/// spoke of an earlier solution gone once other data solve to another value.
+#[test]
+fn design_reads_a_real_campaign_on_one_screen() {
+    let mut h = harness();
+    open(&mut h, "Design");
+    h.run();
+    // Apply the Table 3 solution, then load the campaign: the message is about the old solution.
+    h.get_by_label("Apply to the preset").click();
+    h.run_steps(2);
+    assert!(h.state().design.apply_message.is_some());
+    let runs = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/results/earlier-engine/paper-campaign-nine/runs.csv"
+    );
+    h.state_mut()
+        .design
+        .load_runs_csv(std::path::Path::new(runs));
+    h.run_steps(3);
+    assert_eq!(h.state().design.rows.len(), 81);
+    assert!(h.state().design.apply_message.is_none(), "stale message");
+    let regression = h.get_by_label_contains("Regression: R²");
+    assert!(
+        regression.rect().bottom() < 800.0,
+        "the regression is below the screen: {:?}",
+        regression.rect()
+    );
+    for shown in ["pure error SD", "lack of fit F", "Design points (9)"] {
+        assert!(
+            h.query_all_by_label_contains(shown).next().is_some(),
+            "{shown}"
+        );
+    }
+    assert!(
+        h.query_by_label("0.0000").is_none(),
+        "a p printed as 0.0000"
+    );
+}

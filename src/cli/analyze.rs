@@ -123,6 +123,7 @@ pub fn analysis(
 
 /// Prints an analysis for people.
 pub fn print_analysis(a: &Analysis) {
+    use repose::doe::p_text;
     println!(
         "range analysis on |angle - {}| / {} (%):",
         a.target_deg, a.target_deg
@@ -153,7 +154,7 @@ pub fn print_analysis(a: &Analysis) {
         g.r2,
         g.adj_r2,
         g.f,
-        fmt_p(g.f_p),
+        p_text(g.f_p),
         g.df_resid
     );
     for t in &g.terms {
@@ -163,7 +164,7 @@ pub fn print_analysis(a: &Analysis) {
             t.coef,
             t.std_err,
             t.t,
-            fmt_p(t.p)
+            p_text(t.p)
         );
     }
     if let Some(l) = &a.lack_of_fit {
@@ -174,7 +175,7 @@ pub fn print_analysis(a: &Analysis) {
             l.f,
             l.df_lack_of_fit,
             l.df_pure_error,
-            fmt_p(l.p)
+            p_text(l.p)
         );
     }
     if let (Some(s), Some(i)) = (&a.solution, &a.solution_interval) {
@@ -202,20 +203,6 @@ pub fn print_analysis(a: &Analysis) {
             i.target_se_deg,
             i.runs
         );
-    }
-}
-
-/// A p value as a reader wants it: four decimals, or two significant digits below 0.001, or the bound
-/// below which the t and F distributions' tails are not resolved.
-fn fmt_p(p: f64) -> String {
-    if !p.is_finite() {
-        "-".to_string()
-    } else if p < 1e-15 {
-        "< 1e-15".to_string()
-    } else if p < 1e-3 {
-        format!("{p:.1e}")
-    } else {
-        format!("{p:.4}")
     }
 }
 

@@ -23,3 +23,17 @@ pub enum DoeError {
     #[error("{0}")]
     BadInput(String),
 }
+
+/// A p value as a reader wants it: four decimals, or two significant digits below 0.001, or the bound
+/// below which the t and F distributions' tails are not resolved.
+pub fn p_text(p: f64) -> String {
+    if !p.is_finite() {
+        "-".to_string()
+    } else if p < 1e-15 {
+        "< 1e-15".to_string()
+    } else if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.4}")
+    }
+}

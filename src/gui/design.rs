@@ -17,6 +17,7 @@ use crate::doe::analysis::{Analysis, Dataset};
 use crate::doe::calibrate::{Request, SolveFor, Target, analyse, solve_into};
 use crate::doe::design::DesignFile;
 use crate::doe::effects::{fitted_and_residuals, main_effects};
+use crate::doe::p_text;
 use crate::doe::regression::TermSet;
 use crate::doe::surface::{Surface, fitted_at, padded_extent};
 use crate::experiment::campaign::{
@@ -228,6 +229,7 @@ impl DesignView {
         };
         // The analysis shows even when the solve fails, so the two steps are taken one after the other.
         let mut analysis = analyse(&data, &request);
+        let previous = self.solved_value;
         self.solution = None;
         self.solved_value = None;
         self.solved_sets = None;
@@ -274,6 +276,10 @@ impl DesignView {
             );
         }
         self.analysis = Some(analysis.map_err(|e| e.to_string()));
+        if self.solved_value != previous {
+            // "Applied …" spoke of the solution before this one.
+            self.apply_message = None;
+        }
     }
 
     /// Whether a campaign is running.
@@ -546,6 +552,94 @@ impl DesignView {
         }
     }
 
+    /// The runs on screen, one row each.
+    fn runs_table(&self, ui: &mut egui::Ui, d: &DesignFile) {
+        egui::Grid::new("runs").striped(true).show(ui, |ui| {
+            ui.label("run");
+            ui.label("rep");
+            for f in &d.factors {
+                ui.label(&f.name);
+            }
+            ui.label("θ (°)");
+            ui.label("error (%)");
+            ui.end_row();
+            for r in &self.rows {
+                ui.label(r.index.to_string());
+                ui.label(r.replicate.to_string());
+                for f in &d.factors {
+                    ui.label(format!(
+                        "{}",
+                        r.factors.get(&f.name).copied().unwrap_or(f64::NAN)
+                    ));
+                }
+                ui.label(format!("{:.2}", r.angle_deg));
+                ui.label(format!(
+                    "{:.2}",
+                    (r.angle_deg - d.target_angle_deg).abs() / d.target_angle_deg * 100.0
+                ));
+                ui.end_row();
+            }
+        });
+    }
+
+    /// The design points' means ± SD of their replicates, the pure error and the lack of fit, as
+    /// `repose analyze` prints them.
+    fn points_ui(ui: &mut egui::Ui, a: &Analysis, names: &[String]) {
+        if !a.points.iter().any(|p| p.n > 1) {
+            return;
+        }
+        egui::CollapsingHeader::new(format!(
+            "Design points ({}), mean ± SD of the replicates",
+            a.points.len()
+        ))
+        .default_open(false)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical()
+                .id_salt("points-table")
+                .max_height(RUNS_TABLE_HEIGHT)
+                .show(ui, |ui| {
+                    egui::Grid::new("points").striped(true).show(ui, |ui| {
+                        for n in names {
+                            ui.label(n);
+                        }
+                        for h in ["n", "mean θ (°)", "SD (°)"] {
+                            ui.label(h);
+                        }
+                        ui.end_row();
+                        for p in &a.points {
+                            for v in &p.values {
+                                ui.label(format!("{v}"));
+                            }
+                            ui.label(p.n.to_string());
+                            ui.label(format!("{:.2}", p.mean));
+                            ui.label(if p.sd.is_finite() {
+                                format!("{:.2}", p.sd)
+                            } else {
+                                "–".to_string()
+                            });
+                            ui.end_row();
+                        }
+                    });
+                });
+        });
+        if let Some(l) = &a.lack_of_fit {
+            ui.label(format!(
+                "pure error SD {:.2}° ({} df): the scatter of one run; lack of fit F = {:.2} ({}, {} df), p = {}{}",
+                l.sd_pure_error,
+                l.df_pure_error,
+                l.f,
+                l.df_lack_of_fit,
+                l.df_pure_error,
+                p_text(l.p),
+                if l.p < 0.05 {
+                    ": the terms miss a curve in the data, try more terms"
+                } else {
+                    ": the terms fit within the noise"
+                }
+            ));
+        }
+    }
+
     fn results_ui(&mut self, ui: &mut egui::Ui) {
         let Some(d) = self.design.clone() else { return };
         ui.label(format!(
@@ -559,33 +653,16 @@ impl DesignView {
             }
         ));
         if !self.rows.is_empty() {
-            ui.heading("Runs");
-            egui::Grid::new("runs").striped(true).show(ui, |ui| {
-                ui.label("run");
-                ui.label("rep");
-                for f in &d.factors {
-                    ui.label(&f.name);
-                }
-                ui.label("θ (°)");
-                ui.label("error (%)");
-                ui.end_row();
-                for r in &self.rows {
-                    ui.label(r.index.to_string());
-                    ui.label(r.replicate.to_string());
-                    for f in &d.factors {
-                        ui.label(format!(
-                            "{}",
-                            r.factors.get(&f.name).copied().unwrap_or(f64::NAN)
-                        ));
-                    }
-                    ui.label(format!("{:.2}", r.angle_deg));
-                    ui.label(format!(
-                        "{:.2}",
-                        (r.angle_deg - d.target_angle_deg).abs() / d.target_angle_deg * 100.0
-                    ));
-                    ui.end_row();
-                }
-            });
+            // A long campaign's table stays in its own scrolled box, so the analysis below it shows with
+            // the plots beside it.
+            egui::CollapsingHeader::new(format!("Runs ({})", self.rows.len()))
+                .default_open(true)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical()
+                        .id_salt("runs-table")
+                        .max_height(RUNS_TABLE_HEIGHT)
+                        .show(ui, |ui| self.runs_table(ui, &d));
+                });
         }
         let Some(analysis) = &self.analysis else {
             return;
@@ -634,8 +711,11 @@ impl DesignView {
         });
         let g = &a.regression;
         ui.heading(format!(
-            "Regression: R² = {:.3}, adjusted {:.3}, F = {:.2} (p = {:.2e})",
-            g.r2, g.adj_r2, g.f, g.f_p
+            "Regression: R² = {:.3}, adjusted {:.3}, F = {:.2} (p = {})",
+            g.r2,
+            g.adj_r2,
+            g.f,
+            p_text(g.f_p)
         ));
         egui::Grid::new("regression").striped(true).show(ui, |ui| {
             for h in ["term", "coefficient", "std. error", "t", "p"] {
@@ -654,10 +734,12 @@ impl DesignView {
                 } else {
                     Color32::GRAY
                 };
-                ui.colored_label(sig, format!("{:.4}", t.p));
+                ui.colored_label(sig, p_text(t.p));
                 ui.end_row();
             }
         });
+        let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
+        Self::points_ui(ui, &a, &names);
     }
 
     fn solve_ui(&mut self, ui: &mut egui::Ui) {
@@ -765,12 +847,28 @@ impl DesignView {
         let data = rows_dataset(&names, &self.rows);
         let effects = main_effects(&data);
         let residuals = fitted_and_residuals(&data, &a.regression);
+        let width = ((ui.available_width() - ui.spacing().item_spacing.x) / 2.0).max(200.0);
+        let height = (0.7 * width).clamp(200.0, 380.0);
+        let (lo, hi) = effects
+            .iter()
+            .flatten()
+            .map(|l| (l.mean - l.sd.max(0.0), l.mean + l.sd.max(0.0)))
+            .chain([(d.target_angle_deg, d.target_angle_deg)])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (l, h)| {
+                (a.min(l), b.max(h))
+            });
+        let (r_lo, r_hi) = residuals
+            .iter()
+            .fold((0.0f64, 0.0f64), |(a, b), r| (a.min(r[1]), b.max(r[1])));
         ui.horizontal(|ui| {
             let shown = ui.scope(|ui| {
                 readable(Plot::new("main-effects"))
-                    .width(300.0)
-                    .height(200.0)
-                    .legend(Legend::default())
+                    .width(width)
+                    .height(height)
+                    .legend(Legend::default().position(egui_plot::Corner::LeftTop))
+                    // Room above the data for the legend, so it covers no point.
+                    .include_y(hi + LEGEND_HEADROOM * (hi - lo).max(1.0))
+                    .include_y(lo)
                     .x_axis_label("factor level")
                     .y_axis_label("mean θ (°)")
                     .allow_scroll(false)
@@ -816,9 +914,11 @@ impl DesignView {
             );
             let shown = ui.scope(|ui| {
                 readable(Plot::new("residuals"))
-                    .width(300.0)
-                    .height(200.0)
-                    .legend(Legend::default())
+                    .width(width)
+                    .height(height)
+                    .legend(Legend::default().position(egui_plot::Corner::LeftTop))
+                    .include_y(r_hi + LEGEND_HEADROOM * (r_hi - r_lo).max(1.0))
+                    .include_y(r_lo)
                     .x_axis_label("fitted θ (°)")
                     .y_axis_label("observed − fitted (°)")
                     .allow_scroll(false)
@@ -1002,6 +1102,12 @@ const FACTOR_COLOURS: [Color32; 4] = [
 const SURFACE_CELLS: usize = 60;
 
 /// The colour of a value at fraction `t` (0 = lowest, 1 = highest) of the range: blue to red through a
+/// The runs table's and the points table's height before they scroll, points.
+const RUNS_TABLE_HEIGHT: f32 = 220.0;
+
+/// The space left above a plot's data for its legend, as a fraction of the data's span.
+const LEGEND_HEADROOM: f64 = 0.45;
+
 /// muted green, readable beside the white iso-line and the black run markers.
 fn scale_colour(t: f64) -> Color32 {
     let t = t.clamp(0.0, 1.0);
