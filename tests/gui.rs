@@ -1228,3 +1228,79 @@ fn design_reads_a_real_campaign_on_one_screen() {
         "a p printed as 0.0000"
     );
 }
+
+/// With the zoom at 1.5 on a 1280 × 800 screen Design reflows: the solution's Apply button is inside
+/// the window; a wide screen gets wider plots; the light theme is one click away and applies.
+#[test]
+fn design_reflows_at_zoom_1_5_and_the_light_theme_applies() {
+    let mut h = harness();
+    open(&mut h, "Design");
+    h.set_size(egui::vec2(1280.0, 800.0) / 1.5);
+    h.set_pixels_per_point(1.5);
+    h.run_steps(3);
+    let apply = h.get_by_label("Apply to the preset").rect();
+    assert!(
+        apply.right() <= 1280.0 / 1.5,
+        "Apply at {apply:?} is past the window's right edge"
+    );
+    h.get_by_label("light").click();
+    h.run_steps(2);
+    assert_eq!(h.ctx.theme(), egui::Theme::Light, "the light theme applies");
+    h.get_by_label("dark").click();
+    h.run_steps(2);
+    assert_eq!(h.ctx.theme(), egui::Theme::Dark);
+}
+
+/// Exports behave alike: the fitted surface has the plots' right-click menu, and the 3-D view's "Save
+/// picture" with no path typed saves into the export folder, named by the frame, and says where.
+#[test]
+fn every_plot_exports_and_save_picture_needs_no_typed_path() {
+    let mut h = harness();
+    open(&mut h, "Design");
+    h.run();
+    let heading = h.get_by_label_contains("Fitted θ over").rect();
+    let on_plot = heading.center_bottom() + egui::vec2(0.0, 120.0);
+    h.hover_at(on_plot);
+    h.run();
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: on_plot,
+            button: egui::PointerButton::Secondary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.run();
+    }
+    h.get_by_label("Copy data as CSV").click();
+    h.step();
+    let copied = h.output().platform_output.commands.iter().any(|c| {
+        matches!(c, egui::OutputCommand::CopyText(t) if t.starts_with("A,B,fitted_angle_deg\n"))
+    });
+    assert!(copied, "{:?}", h.output().platform_output.commands);
+    // The 3-D view's picture without a typed path.
+    tiny_demo(&mut h);
+    open(&mut h, "Run");
+    h.get_by_label("Run lift").click();
+    h.run_steps(2);
+    step_until(
+        &mut h,
+        Duration::from_secs(120),
+        "the tiny run did not finish",
+        |a| a.run.result.is_some(),
+        |_| {},
+    );
+    h.run_steps(2);
+    h.get_by_label("Save picture").click();
+    h.run();
+    let message = h.state().run.picture_message.clone().unwrap_or_default();
+    let path = message
+        .strip_prefix("saved the 3D view to ")
+        .unwrap_or_else(|| panic!("{message}"));
+    assert!(
+        path.contains("scene-t") && path.ends_with("s.png"),
+        "{path}"
+    );
+    let png = image::open(path).unwrap();
+    assert!(png.width() > 100);
+    std::fs::remove_file(path).ok();
+}

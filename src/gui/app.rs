@@ -478,7 +478,8 @@ impl App {
         egui::Panel::top("tabs")
             .frame(unfilled(egui::Frame::side_top_panel(&style)))
             .show(ui, |ui| {
-                ui.horizontal(|ui| {
+                // Wrapped, so that at a projector's zoom the tabs take two lines rather than run off.
+                ui.horizontal_wrapped(|ui| {
                     ui.heading("Repose");
                     ui.separator();
                     for v in View::ALL {
@@ -491,6 +492,18 @@ impl App {
                         name,
                         if self.state.dirty { " (edited)" } else { "" }
                     ));
+                    ui.separator();
+                    // Dark, light or the system's; a projector in a lit room reads light better.
+                    ui.label("theme");
+                    let mut theme = ui.options(|o| o.theme_preference);
+                    for (choice, name) in [
+                        (egui::ThemePreference::System, "system"),
+                        (egui::ThemePreference::Dark, "dark"),
+                        (egui::ThemePreference::Light, "light"),
+                    ] {
+                        ui.selectable_value(&mut theme, choice, name);
+                    }
+                    ui.ctx().set_theme(theme);
                 });
             });
         egui::Panel::bottom("status")

@@ -481,7 +481,7 @@ impl DesignView {
 
     fn factors_ui(&mut self, ui: &mut egui::Ui, design_text: &mut String) {
         if let Some(e) = &self.error {
-            ui.colored_label(Color32::LIGHT_RED, e);
+            ui.colored_label(ui.visuals().error_fg_color, e);
         }
         let Some(d) = &mut self.design else { return };
         let mut changed = false;
@@ -541,7 +541,7 @@ impl DesignView {
                     d.replicates,
                     p.len() * d.replicates
                 )),
-                Err(e) => ui.colored_label(Color32::LIGHT_RED, e.to_string()),
+                Err(e) => ui.colored_label(ui.visuals().error_fg_color, e.to_string()),
             };
         });
         if changed {
@@ -670,7 +670,7 @@ impl DesignView {
         let a = match analysis {
             Ok(a) => a.clone(),
             Err(e) => {
-                ui.colored_label(Color32::LIGHT_RED, e);
+                ui.colored_label(ui.visuals().error_fg_color, e);
                 return;
             }
         };
@@ -727,12 +727,15 @@ impl DesignView {
                 ui.label(format!("{:.4}", t.coef));
                 ui.label(format!("{:.4}", t.std_err));
                 ui.label(format!("{:.3}", t.t));
-                let sig = if t.p < 0.001 {
-                    Color32::LIGHT_GREEN
-                } else if t.p < 0.05 {
-                    Color32::YELLOW
+                // Significant terms stand out in either theme; the rest recede.
+                let sig = if t.p < 0.05 {
+                    if ui.visuals().dark_mode {
+                        Color32::LIGHT_GREEN
+                    } else {
+                        Color32::DARK_GREEN
+                    }
                 } else {
-                    Color32::GRAY
+                    ui.visuals().weak_text_color()
                 };
                 ui.colored_label(sig, p_text(t.p));
                 ui.end_row();
@@ -811,7 +814,7 @@ impl DesignView {
         });
         match &self.solution {
             Some(Ok(s)) => {
-                ui.horizontal(|ui| {
+                ui.horizontal_wrapped(|ui| {
                     ui.label(s);
                     if let Some(sets) = &self.solved_sets {
                         let what: Vec<String> =
@@ -830,7 +833,7 @@ impl DesignView {
                 }
             }
             Some(Err(e)) => {
-                ui.colored_label(Color32::LIGHT_RED, e);
+                ui.colored_label(ui.visuals().error_fg_color, e);
             }
             None => {}
         }
@@ -991,73 +994,99 @@ impl DesignView {
         let value_at =
             move |u: f64, v: f64| fitted_at(&regression, &hover_names, (ia, u), (ib, v), &fixed);
         let solved = self.solved_point(&names, ia, ib);
+        let bar_width = 70.0;
+        let width = (ui.available_width() - bar_width - 2.0 * ui.spacing().item_spacing.x)
+            .clamp(240.0, 900.0);
+        let height = (0.72 * width).clamp(200.0, 520.0);
+        let exports = &self.exports;
+        let grid = &surface;
         ui.horizontal(|ui| {
-            readable(Plot::new("surface"))
-                .width(440.0)
-                .height(320.0)
-                .x_axis_label(na.as_str())
-                .y_axis_label(nb.as_str())
-                .legend(Legend::default())
-                .allow_drag(false)
-                .allow_scroll(false)
-                .label_formatter(move |hover| {
-                    let p = match hover {
-                        HoverPosition::NearDataPoint { position, .. }
-                        | HoverPosition::Elsewhere { position } => *position,
-                    };
-                    Some(format!(
-                        "{label_a} {:.4}, {label_b} {:.4}\nfitted θ {:.2}°",
-                        p.x,
-                        p.y,
-                        value_at(p.x, p.y)
-                    ))
-                })
-                .show(ui, |p| {
-                    let (cx, cy) = (
-                        0.5 * (surface.x.0 + surface.x.1),
-                        0.5 * (surface.y.0 + surface.y.1),
-                    );
-                    let size = egui::vec2(
-                        (surface.x.1 - surface.x.0) as f32,
-                        (surface.y.1 - surface.y.0) as f32,
-                    );
-                    p.image(PlotImage::new(
-                        "fitted θ",
-                        texture.id(),
-                        PlotPoint::new(cx, cy),
-                        size,
-                    ));
-                    // One legend entry: egui_plot groups items of the same name.
-                    for [a, b] in surface.iso_line(d.target_angle_deg) {
-                        p.line(
-                            Line::new("target θ", vec![a, b])
-                                .color(Color32::WHITE)
-                                .width(2.0),
+            let shown = ui.scope(|ui| {
+                readable(Plot::new("surface"))
+                    .width(width)
+                    .height(height)
+                    .x_axis_label(na.as_str())
+                    .y_axis_label(nb.as_str())
+                    .legend(Legend::default())
+                    .allow_drag(false)
+                    .allow_scroll(false)
+                    .label_formatter(move |hover| {
+                        let p = match hover {
+                            HoverPosition::NearDataPoint { position, .. }
+                            | HoverPosition::Elsewhere { position } => *position,
+                        };
+                        Some(format!(
+                            "{label_a} {:.4}, {label_b} {:.4}\nfitted θ {:.2}°",
+                            p.x,
+                            p.y,
+                            value_at(p.x, p.y)
+                        ))
+                    })
+                    .show(ui, |p| {
+                        let (cx, cy) = (
+                            0.5 * (surface.x.0 + surface.x.1),
+                            0.5 * (surface.y.0 + surface.y.1),
                         );
-                    }
-                    let runs: Vec<[f64; 2]> = self
-                        .rows
-                        .iter()
-                        .filter_map(|r| Some([*r.factors.get(na)?, *r.factors.get(nb)?]))
-                        .collect();
-                    p.points(
-                        Points::new("runs", runs)
-                            .radius(4.0)
-                            .color(Color32::BLACK)
-                            .shape(MarkerShape::Circle),
-                    );
-                    if let Some(at) = solved {
+                        let size = egui::vec2(
+                            (surface.x.1 - surface.x.0) as f32,
+                            (surface.y.1 - surface.y.0) as f32,
+                        );
+                        p.image(PlotImage::new(
+                            "fitted θ",
+                            texture.id(),
+                            PlotPoint::new(cx, cy),
+                            size,
+                        ));
+                        // One legend entry: egui_plot groups items of the same name.
+                        for [a, b] in surface.iso_line(d.target_angle_deg) {
+                            p.line(
+                                Line::new("target θ", vec![a, b])
+                                    .color(Color32::WHITE)
+                                    .width(2.0),
+                            );
+                        }
+                        let runs: Vec<[f64; 2]> = self
+                            .rows
+                            .iter()
+                            .filter_map(|r| Some([*r.factors.get(na)?, *r.factors.get(nb)?]))
+                            .collect();
                         p.points(
-                            Points::new("solved", vec![at])
-                                .radius(7.0)
-                                .color(Color32::YELLOW)
-                                .shape(MarkerShape::Diamond),
+                            Points::new("runs", runs)
+                                .radius(4.0)
+                                .color(Color32::BLACK)
+                                .shape(MarkerShape::Circle),
                         );
+                        if let Some(at) = solved {
+                            p.points(
+                                Points::new("solved", vec![at])
+                                    .radius(7.0)
+                                    .color(Color32::YELLOW)
+                                    .shape(MarkerShape::Diamond),
+                            );
+                        }
+                    })
+            });
+            plot_export::menu(
+                &shown.inner.response,
+                shown.response.rect,
+                "fitted-surface",
+                exports,
+                || {
+                    let n = grid.n.max(1) as f64;
+                    let mut csv = format!("{na},{nb},fitted_angle_deg\n");
+                    for (j, row) in grid.values.iter().enumerate() {
+                        for (i, v) in row.iter().enumerate() {
+                            let x = grid.x.0 + (grid.x.1 - grid.x.0) * i as f64 / n;
+                            let y = grid.y.0 + (grid.y.1 - grid.y.0) * j as f64 / n;
+                            csv.push_str(&format!("{x},{y},{v}\n"));
+                        }
                     }
-                });
+                    csv
+                },
+            );
             readable(Plot::new("surface-colour-bar"))
-                .width(70.0)
-                .height(320.0)
+                .width(bar_width)
+                .height(height)
                 .show_x(false)
                 .y_axis_label("θ (°)")
                 .allow_drag(false)

@@ -126,7 +126,7 @@ impl FrictionView {
                         results.push(Some(r));
                     }
                     Err(e) => {
-                        ui.colored_label(egui::Color32::LIGHT_RED, e);
+                        ui.colored_label(ui.visuals().error_fg_color, e);
                         results.push(None);
                     }
                 }
@@ -207,7 +207,7 @@ impl FrictionView {
                     ));
                 }
                 Some(Err(e)) => {
-                    ui.colored_label(egui::Color32::LIGHT_RED, e);
+                    ui.colored_label(ui.visuals().error_fg_color, e);
                 }
                 None => {}
             }

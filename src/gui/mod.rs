@@ -101,9 +101,15 @@ pub fn run_app(options: LaunchOptions) -> Result<(), GuiError> {
             "neither DISPLAY nor WAYLAND_DISPLAY is set".into(),
         ));
     }
+    let scripted =
+        options.screenshot_dir.is_some() || options.fps_seconds.is_some() || options.time_lift;
+    // The window fills the screen (a projector's or a 1920 × 1080 one) unless a script needs the
+    // reproducible 1280 × 800 of the screenshots and timings.
     let native = eframe::NativeOptions {
         viewport: eframe::egui::ViewportBuilder::default()
             .with_inner_size([1280.0, 800.0])
+            .with_min_inner_size([800.0, 500.0])
+            .with_maximized(!scripted)
             .with_title("Repose"),
         ..Default::default()
     };
@@ -114,9 +120,6 @@ pub fn run_app(options: LaunchOptions) -> Result<(), GuiError> {
             let state = cc
                 .storage
                 .and_then(|s| eframe::get_value::<AppState>(s, eframe::APP_KEY));
-            let scripted = options.screenshot_dir.is_some()
-                || options.fps_seconds.is_some()
-                || options.time_lift;
             // Scripted runs start from a clean state so screenshots are reproducible.
             let state = if scripted { None } else { state };
             Ok(Box::new(App::with_launch(

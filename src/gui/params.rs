@@ -68,7 +68,7 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
                 template_picture(ui, &t);
             }
             Err(e) => {
-                ui.colored_label(egui::Color32::LIGHT_RED, e.to_string());
+                ui.colored_label(ui.visuals().error_fg_color, e.to_string());
             }
         }
         });

@@ -13,6 +13,8 @@ pub struct PathField {
     pub text: String,
     /// What happened last, when it needs saying.
     pub message: Option<String>,
+    /// The path an empty field saves to (shown as its hint), when there is a sensible one.
+    pub fallback: Option<PathBuf>,
 }
 
 /// What the file is for: picking one to read, or naming one to write.
@@ -36,12 +38,16 @@ impl PathField {
         purpose: Purpose,
     ) -> Option<PathBuf> {
         let mut chosen = None;
+        let hint = match &self.fallback {
+            Some(p) => format!("empty: {}", p.display()),
+            None => "type a path, or Browse…".to_string(),
+        };
         ui.horizontal(|ui| {
             let l = ui.label(label);
             let field = ui
                 .add(
                     egui::TextEdit::singleline(&mut self.text)
-                        .hint_text("type a path, or Browse…")
+                        .hint_text(hint)
                         .desired_width(260.0),
                 )
                 .labelled_by(l.id);
@@ -73,7 +79,13 @@ impl PathField {
             }
             if (ui.button(action).clicked() || entered) && chosen.is_none() {
                 if self.text.trim().is_empty() {
-                    self.message = Some("type a path first".into());
+                    match &self.fallback {
+                        Some(p) => {
+                            self.message = None;
+                            chosen = Some(p.clone());
+                        }
+                        None => self.message = Some("type a path first".into()),
+                    }
                 } else {
                     self.message = None;
                     chosen = Some(PathBuf::from(self.text.trim()));

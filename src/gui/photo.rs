@@ -102,7 +102,7 @@ impl PhotoView {
                 ui.label("Open a photograph of a heap on its plate (PNG or JPEG): grey levels, Otsu threshold, the heap as the largest blob on the base line, least-squares flanks.");
             }
             Some(Err(e)) => {
-                ui.colored_label(egui::Color32::LIGHT_RED, e);
+                ui.colored_label(ui.visuals().error_fg_color, e);
             }
             Some(Ok(m)) => {
                 ui.heading(format!(

@@ -6,11 +6,15 @@ use std::sync::{Arc, Mutex};
 
 use eframe::egui;
 
-/// Where the exports go: the app's data folder (beside its campaigns), never the working directory.
+/// Where the exports go: `Repose exports` in the user's home folder, where a file manager shows it (the
+/// app's own data folder is hidden), never the working directory; the app's data folder without a home.
 pub fn export_dir() -> PathBuf {
-    eframe::storage_dir("Repose")
-        .unwrap_or_else(std::env::temp_dir)
-        .join("exports")
+    match std::env::var_os("HOME").filter(|h| !h.is_empty()) {
+        Some(home) => PathBuf::from(home).join("Repose exports"),
+        None => eframe::storage_dir("Repose")
+            .unwrap_or_else(std::env::temp_dir)
+            .join("exports"),
+    }
 }
 
 /// What the last export said, shared with the screenshot callback that writes the PNG.

@@ -124,7 +124,7 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
     // One status line whether the text is valid or not, so the editor below never moves as you type;
     // the editor's id is fixed too, so a line appearing above it cannot take its focus (and a keystroke).
     match &app.preset_error {
-        Some(e) => ui.colored_label(egui::Color32::LIGHT_RED, e.to_string()),
+        Some(e) => ui.colored_label(ui.visuals().error_fg_color, e.to_string()),
         None => ui.label(egui::RichText::new("valid preset").weak()),
     };
     let mut text = app.state.preset_text.clone();

@@ -360,7 +360,7 @@ impl RunView {
                 r.wall_time_s
             ));
         } else if let Some(Err(e)) = &self.result {
-            ui.colored_label(egui::Color32::LIGHT_RED, e);
+            ui.colored_label(ui.visuals().error_fg_color, e);
         }
         self.finished_runs_ui(ui);
         self.timeline_ui(ui);
@@ -368,6 +368,9 @@ impl RunView {
             ui.label("Run a lift or open a recording to see it here.");
             return;
         };
+        // Without a typed path the picture goes to the export folder, named by the frame's time.
+        self.picture_field.fallback =
+            Some(super::plot_export::export_dir().join(format!("scene-t{:.2}s.png", frame.time_s)));
         ui.horizontal(|ui| {
             if let Some(path) = self.picture_field.ui(
                 ui,
@@ -376,10 +379,18 @@ impl RunView {
                 ("PNG picture", &["png"]),
                 Purpose::Save,
             ) {
-                self.picture_message = Some(match self.scene_cache.save_png(&path) {
-                    Ok(()) => format!("saved the 3D view to {}", path.display()),
-                    Err(e) => format!("could not save the picture: {e}"),
-                });
+                let saved = match path.parent() {
+                    Some(dir) if !dir.as_os_str().is_empty() => {
+                        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))
+                    }
+                    _ => Ok(()),
+                };
+                self.picture_message = Some(
+                    match saved.and_then(|()| self.scene_cache.save_png(&path)) {
+                        Ok(()) => format!("saved the 3D view to {}", path.display()),
+                        Err(e) => format!("could not save the picture: {e}"),
+                    },
+                );
             }
             if let Some(m) = &self.picture_message {
                 ui.label(m);

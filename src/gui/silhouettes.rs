@@ -285,7 +285,7 @@ impl SilhouettesView {
             );
         }
         if let Err(e) = &self.angles {
-            ui.colored_label(egui::Color32::LIGHT_RED, format!("no measurement: {e}"));
+            ui.colored_label(ui.visuals().error_fg_color, format!("no measurement: {e}"));
         }
         let details_width = (0.36 * ui.available_width()).clamp(220.0, 520.0);
         egui::Panel::right("silhouette-details")

@@ -103,7 +103,7 @@ impl ValidateView {
             }
         });
         if let Some(e) = &self.error {
-            ui.colored_label(egui::Color32::LIGHT_RED, e);
+            ui.colored_label(ui.visuals().error_fg_color, e);
         }
         let measured: Vec<f64> = state
             .measured_angles
