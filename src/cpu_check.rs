@@ -1,13 +1,15 @@
 //! The binary is built for x86-64-v3 (`.cargo/config.toml`): the four-lane contact kernel needs 256-bit
 //! registers to pay. On an older x86-64 CPU, say so and stop before any of that code runs, instead of
-//! dying with SIGILL. `is_x86_feature_detected!` cannot be used here: in a build for x86-64-v3 it answers
+//! dying with SIGILL. The check exists only in a build that assumes those instructions (`target_feature
+//! = "avx2"`): a build for the baseline (`RUSTFLAGS="-C target-cpu=x86-64"`, the README's advice for an
+//! older CPU) runs anywhere and checks nothing. `is_x86_feature_detected!` cannot be used here: in a build for x86-64-v3 it answers
 //! "yes" at compile time. So the check reads CPUID itself, and it only calls into the standard library,
 //! which is built for the baseline; `tests/cli.rs` checks that its compiled body has no AVX instruction.
 
 /// Exits with code 1 and a message on a CPU below x86-64-v3.
 #[inline(never)]
 pub fn require_x86_64_v3() {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
     if !has_x86_64_v3() {
         use std::io::Write;
         let _ = std::io::stderr().write_all(
@@ -21,7 +23,7 @@ pub fn require_x86_64_v3() {
 
 /// Whether the CPU and the operating system support x86-64-v3: the CPUID feature bits (Intel SDM vol. 2A,
 /// CPUID) and the operating system's saving of the YMM registers.
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 #[inline(never)]
 fn has_x86_64_v3() -> bool {
     use std::arch::x86_64::{__cpuid, __cpuid_count};

@@ -196,8 +196,9 @@ fn bench_json_contract_on_a_tiny_bed() {
 
 /// The CPU check (its CPUID part) runs before anything built for x86-64-v3, so on an older CPU it must not itself use an
 /// instruction that CPU lacks: its compiled body holds no VEX-encoded (AVX) instruction. The disassembly
-/// comes from binutils' objdump, which the Rust toolchain's linker set-up brings.
-#[cfg(target_arch = "x86_64")]
+/// comes from binutils' objdump, which the Rust toolchain's linker set-up brings. A build for the baseline
+/// has no check to inspect (see src/cpu_check.rs).
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 #[test]
 fn cpu_check_uses_no_avx_instruction() {
     let out = Command::new("objdump")
