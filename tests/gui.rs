@@ -1304,3 +1304,24 @@ fn every_plot_exports_and_save_picture_needs_no_typed_path() {
     assert!(png.width() > 100);
     std::fs::remove_file(path).ok();
 }
+
+/// The Photo view ships a sample: one click measures it, and the view says that it is rendered from a
+/// simulated heap, not photographed. Its angle is that of the heap it was rendered from (the paper
+/// preset's seed 1, whose side views measure about 30°), within the photo method's own error.
+#[test]
+fn the_photo_view_opens_its_sample_and_says_what_it_is() {
+    let mut h = harness();
+    open(&mut h, "Photo");
+    h.get_by_label("Open the sample").click();
+    h.run();
+    let angle = match &h.state().photo.result {
+        Some(Ok(m)) => m.measurement.angle_deg,
+        other => panic!("{:?}", other.as_ref().map(|r| r.as_ref().err())),
+    };
+    assert!((20.0..40.0).contains(&angle), "{angle}");
+    assert!(
+        h.query_all_by_label_contains("rendered from a simulated heap")
+            .next()
+            .is_some()
+    );
+}

@@ -95,7 +95,9 @@ impl Dataset {
                         && !h.starts_with("flank_")
                         && !h.starts_with("paper_")
                         && !h.starts_with("final_")
-                        && cells.iter().all(|row| {
+                        // A column of words labels the runs; a column with a number anywhere is a
+                        // factor, and a cell in it that is not a number is refused below.
+                        && cells.iter().any(|row| {
                             row.get(*c)
                                 .and_then(|v| v.trim().parse::<f64>().ok())
                                 .is_some()
@@ -118,6 +120,14 @@ impl Dataset {
         let response = numeric(r)?;
         if response.len() < 2 {
             return Err(bad("at least two runs are needed".into()));
+        }
+        for (name, column) in names.iter().zip(&columns) {
+            if column.iter().all(|v| *v == column[0]) {
+                return Err(bad(format!(
+                    "factor '{name}' has one level ({}) in every run, so its effect cannot be estimated: vary it or leave the column out",
+                    column[0]
+                )));
+            }
         }
         Ok(Self {
             factors: names,

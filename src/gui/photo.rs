@@ -7,14 +7,27 @@ use eframe::egui;
 use super::labelled_drag;
 use super::path_field::{PathField, Purpose};
 use crate::imaging::overlay;
-use crate::imaging::photo::{PhotoMeasurement, PhotoOptions, load_gray, measure_gray};
+use crate::imaging::photo::{PhotoMeasurement, PhotoOptions, decode_gray, load_gray, measure_gray};
 use crate::imaging::profile::Frame;
+
+/// The sample the view offers: a rendered side view of a simulated heap (paper preset, seed 1), standing
+/// in for a photograph (`examples/sample_photo.rs` made it; assets/samples/README.md).
+const SAMPLE: &[u8] = include_bytes!("../../assets/samples/simulated-heap.png");
+
+/// Where the shown photo came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PhotoSource {
+    /// A file.
+    File(PathBuf),
+    /// The sample shipped with the app.
+    Sample,
+}
 
 /// State of the view.
 #[derive(Default)]
 pub struct PhotoView {
     /// The photo.
-    pub path: Option<PathBuf>,
+    pub source: Option<PhotoSource>,
     /// Its measurement or the refusal.
     pub result: Option<Result<PhotoMeasurement, String>>,
     overlay: Option<image::RgbImage>,
@@ -30,9 +43,18 @@ pub struct PhotoView {
 impl PhotoView {
     /// Measures the photo at `path`.
     pub fn measure(&mut self, path: PathBuf) {
+        self.measure_source(PhotoSource::File(path));
+    }
+
+    /// Measures the photo from `source`.
+    pub fn measure_source(&mut self, source: PhotoSource) {
         self.texture = None;
         self.overlay = None;
-        let r = load_gray(&path).and_then(|g| measure_gray(&g, self.options));
+        let gray = match &source {
+            PhotoSource::File(path) => load_gray(path),
+            PhotoSource::Sample => decode_gray(SAMPLE, "the sample"),
+        };
+        let r = gray.and_then(|g| measure_gray(&g, self.options));
         self.result = Some(match r {
             Ok((m, smooth)) => {
                 let frame = Frame {
@@ -45,7 +67,7 @@ impl PhotoView {
             }
             Err(e) => Err(e.to_string()),
         });
-        self.path = Some(path);
+        self.source = Some(source);
     }
 
     /// Writes the overlay as a PNG to `path`; says what happened.
@@ -75,15 +97,30 @@ impl PhotoView {
         ) {
             self.measure(p);
         }
+        if ui
+            .button("Open the sample")
+            .on_hover_text(
+                "a rendered side view of a simulated heap (paper preset, seed 1), standing in for a photograph",
+            )
+            .clicked()
+        {
+            self.measure_source(PhotoSource::Sample);
+        }
+        if self.source == Some(PhotoSource::Sample) {
+            ui.colored_label(
+                ui.visuals().warn_fg_color,
+                "The sample is rendered from a simulated heap (paper preset, seed 1), not photographed: it shows the method, not a measured coal.",
+            );
+        }
         ui.horizontal(|ui| {
             let o = &mut self.options;
             let a = labelled_drag(ui, "band low", &mut o.band.low_fraction, 0.0..=0.8, 0.005);
             let b = labelled_drag(ui, "band high", &mut o.band.high_fraction, 0.1..=1.0, 0.005);
             if (a.changed() || b.changed())
                 && self.options.band.check().is_ok()
-                && let Some(p) = self.path.clone()
+                && let Some(source) = self.source.clone()
             {
-                self.measure(p);
+                self.measure_source(source);
             }
         });
         if self.overlay.is_some()
