@@ -1306,8 +1306,9 @@ fn every_plot_exports_and_save_picture_needs_no_typed_path() {
 }
 
 /// The Photo view ships a sample: one click measures it, and the view says that it is rendered from a
-/// simulated heap, not photographed. Its angle is that of the heap it was rendered from (the paper
-/// preset's seed 1, whose side views measure about 30°), within the photo method's own error.
+/// simulated heap, not photographed. With the band starting where the simulation's does (its floor of
+/// 1.2 lump sizes is about a quarter of this heap's height) the photo gives the angle the simulation's
+/// own +X view gave that heap, 34.85° (assets/samples/README.md), within 1°.
 #[test]
 fn the_photo_view_opens_its_sample_and_says_what_it_is() {
     let mut h = harness();
@@ -1319,6 +1320,13 @@ fn the_photo_view_opens_its_sample_and_says_what_it_is() {
         other => panic!("{:?}", other.as_ref().map(|r| r.as_ref().err())),
     };
     assert!((20.0..40.0).contains(&angle), "{angle}");
+    h.get_by_label("band low").set_value_accesskit(0.25);
+    h.run();
+    let angle = match &h.state().photo.result {
+        Some(Ok(m)) => m.measurement.angle_deg,
+        other => panic!("{:?}", other.as_ref().map(|r| r.as_ref().err())),
+    };
+    assert!((angle - 34.85).abs() < 1.0, "{angle}");
     assert!(
         h.query_all_by_label_contains("rendered from a simulated heap")
             .next()
