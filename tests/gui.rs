@@ -928,6 +928,14 @@ fn the_whole_silhouette_shows_at_1280_by_800_and_at_zoom_1_5() {
                 "zoom {zoom}: picture {picture:?} is a strip"
             );
         }
+        let lines = &h.state().silhouettes.band_lines_y;
+        assert_eq!(lines.len(), 2, "both pictures' band lines at zoom {zoom}");
+        for ((picture, _), [low, high]) in shown.iter().zip(lines) {
+            assert!(
+                picture.top() < *high && high < low && *low < picture.bottom(),
+                "zoom {zoom}: band lines at {high}, {low} not inside {picture:?}"
+            );
+        }
     }
 }
 

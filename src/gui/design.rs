@@ -980,8 +980,10 @@ impl DesignView {
             &self.fixed,
             SURFACE_CELLS,
         );
-        ui.heading(format!(
-            "Fitted θ over {na} and {nb} (target {:.2}° as the white line)",
+        ui.heading(format!("Fitted θ over {na} and {nb}"));
+        // The key in words rather than a legend: in a factorial every corner of the plot holds a run.
+        ui.label(format!(
+            "white line: the target {:.2}° · black dots: the runs · yellow diamond: the solution · hover for the fitted θ",
             d.target_angle_deg
         ));
         let (lo, hi) = surface.range;
@@ -1007,7 +1009,6 @@ impl DesignView {
                     .height(height)
                     .x_axis_label(na.as_str())
                     .y_axis_label(nb.as_str())
-                    .legend(Legend::default())
                     .allow_drag(false)
                     .allow_scroll(false)
                     .label_formatter(move |hover| {

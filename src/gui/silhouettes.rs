@@ -14,6 +14,7 @@ use crate::experiment::heap::{
     HeapAngles, HeapImaging, frame_spheres, measure_heap, overlay_unlabelled,
 };
 use crate::experiment::recording::{Frame, Header};
+use crate::imaging::overlay::BAND;
 use crate::imaging::silhouette::{Silhouette, View};
 use crate::imaging::{Band, FitBand, Side};
 
@@ -49,6 +50,8 @@ pub struct SilhouettesView {
     /// Where each picture was drawn last frame and the clip rectangle it was drawn in (the test that the
     /// whole picture shows reads it).
     pub picture_rects: Vec<(egui::Rect, egui::Rect)>,
+    /// Where each picture's band lines (low, high) were drawn last frame, screen y.
+    pub band_lines_y: Vec<[f32; 2]>,
 }
 
 impl Default for SilhouettesView {
@@ -69,6 +72,7 @@ impl Default for SilhouettesView {
             measured: BTreeMap::new(),
             exports: ExportMessage::default(),
             picture_rects: Vec::new(),
+            band_lines_y: Vec::new(),
         }
     }
 }
@@ -260,6 +264,7 @@ impl SilhouettesView {
             self.high_fraction = (self.low_fraction + 0.05).min(1.0);
         }
         self.picture_rects.clear();
+        self.band_lines_y.clear();
         if run.frames.is_empty() {
             ui.label("No frame yet: run a lift or open a recording in the Run view.");
             return;
@@ -473,6 +478,22 @@ impl SilhouettesView {
                         egui::Image::new((t.id(), size * scale)).sense(egui::Sense::drag()),
                     );
                     self.picture_rects.push((resp.rect, ui.clip_rect()));
+                    if let Some(&(pixel_m, base_row, _, band)) = self.geometry.get(k) {
+                        // Drawn over the picture, two points thick: the picture's own one-pixel lines
+                        // can fall between the rows a shrunk texture samples.
+                        let [r, g, b] = BAND.0;
+                        let stroke = egui::Stroke::new(2.0, egui::Color32::from_rgb(r, g, b));
+                        let painter = ui.painter_at(resp.rect);
+                        let y_of = |h: f64| {
+                            let row = f64::from(base_row) + 0.5 - h / pixel_m;
+                            resp.rect.top() + (row as f32) / size.y * resp.rect.height()
+                        };
+                        let ys = [y_of(band.low), y_of(band.high)];
+                        for y in ys {
+                            painter.hline(resp.rect.x_range(), y, stroke);
+                        }
+                        self.band_lines_y.push(ys);
+                    }
                     if let Some(Some(l)) = self.labels.get(k) {
                         write_angles(ui, resp.rect, &l.flanks, l.mean_deg, name);
                     }

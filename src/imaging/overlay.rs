@@ -9,7 +9,8 @@ use super::profile::Frame;
 use super::{FlankFit, HeapMeasurement, Side};
 
 const BOUNDARY: Rgb<u8> = Rgb([255, 200, 0]);
-const BAND: Rgb<u8> = Rgb([0, 190, 255]);
+/// The fit band's lines (also drawn over the app's pictures, so one colour means the band everywhere).
+pub const BAND: Rgb<u8> = Rgb([0, 190, 255]);
 const FIT: Rgb<u8> = Rgb([230, 30, 30]);
 const TEXT: Rgb<u8> = Rgb([255, 255, 255]);
 const BACKDROP: Rgb<u8> = Rgb([20, 20, 20]);
