@@ -429,6 +429,22 @@ fn analyze_prints_readable_p_values_and_the_solution() {
     );
     assert!(!text.contains("e0") && !text.contains("{\""), "{text}");
     assert!(text.contains("p 0.0010"), "the F test's p = 0.0010: {text}");
+    // A refusal of the solve names the flag that fixes it.
+    let out = repose(&[
+        "analyze",
+        "--runs",
+        "presets/paper-table3.csv",
+        "--target",
+        "31.47",
+        "--solve",
+        "A",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--fix B=VALUE is needed to solve for A"),
+        "{err}"
+    );
 }
 
 /// A runs file whose factor column holds a word is refused with the cell's row and column (it used to

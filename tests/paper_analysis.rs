@@ -136,3 +136,26 @@ fn blocks_remove_a_shared_shift_per_replicate() {
     assert!((blocked.regression.terms[0].coef - (25.0 + 1.0 / 3.0)).abs() < 0.01);
     assert!(blocked.lack_of_fit.is_none() && plain.lack_of_fit.is_some());
 }
+
+/// The solve's refusals are typed and worded in the analysis' own terms (the app shows them as they
+/// are); `repose analyze` words the same refusals with its flags (`tests/cli.rs`).
+#[test]
+fn the_solves_refusals_name_no_command_line_flag() {
+    let data = table3();
+    let a = analyze(&data, 31.47, TermSet::Linear).unwrap();
+    let none = std::collections::BTreeMap::new();
+    let missing = solve(&a.regression, &data, "A", &none, 31.47, 0.0).unwrap_err();
+    assert!(
+        matches!(&missing, repose::doe::DoeError::MissingHeld { factor, missing } if factor == "A" && missing == "B")
+    );
+    let unknown = solve(&a.regression, &data, "C", &none, 31.47, 0.0).unwrap_err();
+    for e in [missing, unknown] {
+        assert!(!e.to_string().contains("--"), "{e}");
+    }
+    assert!(
+        !analyze(&data, 95.0, TermSet::Linear)
+            .unwrap_err()
+            .to_string()
+            .contains("--")
+    );
+}

@@ -19,7 +19,8 @@ fn every_verification_check_passes() {
     }
     assert!(report.passed > 100);
     // The README states the suite's size; a check added or dropped changes it there too.
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     let stated = format!("({} checks)", report.checks.len());
     assert!(
         readme.matches(&stated).count() >= 2,

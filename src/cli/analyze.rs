@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::{BadInput, print_json};
+use repose::doe::DoeError;
 use repose::doe::analysis::{Analysis, Dataset};
 use repose::doe::calibrate::{Request, SolveFor, Target, calibrate};
 use repose::doe::regression::TermSet;
@@ -118,7 +119,26 @@ pub fn analysis(
         blocks,
         solve,
     };
-    Ok(calibrate(data, &request).map_err(|e| BadInput(e.to_string()))?)
+    Ok(calibrate(data, &request).map_err(|e| BadInput(flag_words(&e)))?)
+}
+
+/// An analysis error in the words of this command's flags.
+pub fn flag_words(e: &DoeError) -> String {
+    match e {
+        DoeError::TargetOutOfRange(t) => {
+            format!("--target = {t} is out of range (allowed: 0 < target < 90 degrees)")
+        }
+        DoeError::UnknownFactor { factor, factors } => {
+            format!("--solve {factor}: no such factor (factors: {factors})")
+        }
+        DoeError::MissingHeld { factor, missing } => {
+            format!("--fix {missing}=VALUE is needed to solve for {factor}")
+        }
+        DoeError::NotHoldable { name } => {
+            format!("--fix {name}: not a factor that can be fixed here")
+        }
+        DoeError::BadInput(m) => m.clone(),
+    }
 }
 
 /// Prints an analysis for people.

@@ -248,9 +248,7 @@ pub fn analyze_blocked(
     terms: TermSet,
 ) -> Result<Analysis, DoeError> {
     if !(target.is_finite() && target > 0.0 && target < 90.0) {
-        return Err(DoeError::BadInput(format!(
-            "--target = {target} is out of range (allowed: 0 < target < 90 degrees)"
-        )));
+        return Err(DoeError::TargetOutOfRange(target));
     }
     if blocks.is_some_and(|b| b.len() != data.response.len()) {
         return Err(DoeError::BadInput("one block per run is needed".into()));

@@ -65,24 +65,26 @@ pub fn solve(
         )));
     }
     let names = reg.factors();
-    let k = names.iter().position(|n| n == factor).ok_or_else(|| {
-        DoeError::BadInput(format!(
-            "--solve {factor}: no such factor (factors: {})",
-            names.join(", ")
-        ))
-    })?;
+    let k = names
+        .iter()
+        .position(|n| n == factor)
+        .ok_or_else(|| DoeError::UnknownFactor {
+            factor: factor.to_string(),
+            factors: names.join(", "),
+        })?;
     let mut x = vec![0.0; names.len()];
     for (i, n) in names.iter().enumerate() {
         if i != k {
-            x[i] = *fixed.get(n).ok_or_else(|| {
-                DoeError::BadInput(format!("--fix {n}=VALUE is needed to solve for {factor}"))
+            x[i] = *fixed.get(n).ok_or_else(|| DoeError::MissingHeld {
+                factor: factor.to_string(),
+                missing: n.clone(),
             })?;
         }
     }
     if let Some(extra) = fixed.keys().find(|n| !names.contains(n) || *n == factor) {
-        return Err(DoeError::BadInput(format!(
-            "--fix {extra}: not a factor that can be fixed here"
-        )));
+        return Err(DoeError::NotHoldable {
+            name: extra.clone(),
+        });
     }
     let col = &data.columns[k];
     let (lo, hi) = col.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
