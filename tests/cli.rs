@@ -455,49 +455,44 @@ fn analyze_refuses_a_cell_that_is_not_a_number_and_a_single_level() {
     let dir = std::env::temp_dir().join(format!("repose-analyze-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let table = std::fs::read_to_string("presets/paper-table3.csv").unwrap();
-    let mut lines: Vec<String> = table.lines().map(str::to_string).collect();
-    let header: Vec<String> = lines[0].split(',').map(str::to_string).collect();
-    let a = header.iter().position(|h| *h == "A").unwrap();
-    let mut cells: Vec<String> = lines[3].split(',').map(str::to_string).collect();
-    cells[a] = "abc".into();
-    lines[3] = cells.join(",");
-    let word = dir.join("word.csv");
-    std::fs::write(&word, lines.join("\n") + "\n").unwrap();
-    let out = repose(&[
-        "analyze",
-        "--runs",
-        word.to_str().unwrap(),
-        "--target",
-        "31.47",
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let header: Vec<String> = table
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    // Table 3 with `column` set to `value` in the data rows `rows` picks, analysed: its stderr.
+    let refusal = |name: &str, column: &str, value: &str, rows: &dyn Fn(usize) -> bool| {
+        let c = header.iter().position(|h| h == column).unwrap();
+        let text: Vec<String> = table
+            .lines()
+            .enumerate()
+            .map(|(k, l)| {
+                let mut cells: Vec<String> = l.split(',').map(str::to_string).collect();
+                if k > 0 && rows(k) {
+                    cells[c] = value.into();
+                }
+                cells.join(",")
+            })
+            .collect();
+        let path = dir.join(name);
+        std::fs::write(&path, text.join("\n") + "\n").unwrap();
+        let out = repose(&[
+            "analyze",
+            "--runs",
+            path.to_str().unwrap(),
+            "--target",
+            "31.47",
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        err
+    };
+    let err = refusal("word.csv", "A", "abc", &|k| k == 3);
     assert!(err.contains("row 4") && err.contains("column 'A'"), "{err}");
     // Every run at B = 0.03: B cannot be estimated.
-    let single: Vec<String> = table
-        .lines()
-        .enumerate()
-        .map(|(k, l)| {
-            if k == 0 {
-                return l.to_string();
-            }
-            let b = header.iter().position(|h| *h == "B").unwrap();
-            let mut c: Vec<String> = l.split(',').map(str::to_string).collect();
-            c[b] = "0.03".into();
-            c.join(",")
-        })
-        .collect();
-    let one = dir.join("one-level.csv");
-    std::fs::write(&one, single.join("\n") + "\n").unwrap();
-    let out = repose(&[
-        "analyze",
-        "--runs",
-        one.to_str().unwrap(),
-        "--target",
-        "31.47",
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = refusal("one-level.csv", "B", "0.03", &|_| true);
     assert!(err.contains("factor 'B' has one level"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -304,6 +304,21 @@ fn tiny_demo(h: &mut Harness<'static, App>) {
     h.run();
 }
 
+/// The tiny demo run from the Run view, to its end.
+fn tiny_lift(h: &mut Harness<'static, App>) {
+    tiny_demo(h);
+    open(h, "Run");
+    h.get_by_label("Run lift").click();
+    h.run_steps(2);
+    step_until(
+        h,
+        Duration::from_secs(120),
+        "the tiny run did not finish",
+        |a| a.run.result.is_some(),
+        |_| {},
+    );
+}
+
 #[test]
 fn the_header_names_the_loaded_preset() {
     let mut h = harness();
@@ -894,17 +909,7 @@ fn validate_says_the_demo_preset_is_not_for_calibration() {
 #[test]
 fn the_whole_silhouette_shows_at_1280_by_800_and_at_zoom_1_5() {
     let mut h = harness();
-    tiny_demo(&mut h);
-    open(&mut h, "Run");
-    h.get_by_label("Run lift").click();
-    h.run_steps(2);
-    step_until(
-        &mut h,
-        Duration::from_secs(120),
-        "the tiny run did not finish",
-        |a| a.run.result.is_some(),
-        |_| {},
-    );
+    tiny_lift(&mut h);
     open(&mut h, "Silhouettes");
     h.run_steps(2);
     for (size, zoom) in [
@@ -1028,17 +1033,7 @@ fn editing_a_field_keeps_the_files_comments_and_spellings() {
 #[test]
 fn the_3d_view_zooms_at_the_pointer_and_pans() {
     let mut h = harness();
-    tiny_demo(&mut h);
-    open(&mut h, "Run");
-    h.get_by_label("Run lift").click();
-    h.run_steps(2);
-    step_until(
-        &mut h,
-        Duration::from_secs(120),
-        "the tiny run did not finish",
-        |a| a.run.result.is_some(),
-        |_| {},
-    );
+    tiny_lift(&mut h);
     h.run_steps(2);
     let (rect, heap, scale) = h.state().run.scene_shown().unwrap();
     assert!(rect.contains(heap));
@@ -1156,17 +1151,7 @@ fn painted(h: &Harness<'static, App>) -> (Vec<(String, egui::Rect)>, Vec<egui::R
 #[test]
 fn the_timeline_phase_names_are_never_cut_off() {
     let mut h = harness();
-    tiny_demo(&mut h);
-    open(&mut h, "Run");
-    h.get_by_label("Run lift").click();
-    h.run_steps(2);
-    step_until(
-        &mut h,
-        Duration::from_secs(120),
-        "the tiny run did not finish",
-        |a| a.run.result.is_some(),
-        |_| {},
-    );
+    tiny_lift(&mut h);
     // The settle after the lift made as short as a real lift's can be: its last 3 % of the time.
     let frames = &mut h.state_mut().run.frames;
     let (t0, t1) = (frames[0].time_s, frames[frames.len() - 1].time_s);
@@ -1286,17 +1271,7 @@ fn every_plot_exports_and_save_picture_needs_no_typed_path() {
     });
     assert!(copied, "{:?}", h.output().platform_output.commands);
     // The 3-D view's picture without a typed path.
-    tiny_demo(&mut h);
-    open(&mut h, "Run");
-    h.get_by_label("Run lift").click();
-    h.run_steps(2);
-    step_until(
-        &mut h,
-        Duration::from_secs(120),
-        "the tiny run did not finish",
-        |a| a.run.result.is_some(),
-        |_| {},
-    );
+    tiny_lift(&mut h);
     h.run_steps(2);
     h.get_by_label("Save picture").click();
     h.run();
