@@ -111,3 +111,39 @@ fn slurm_jobs_are_written_for_a_valid_design_only() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--cpus-per-task"));
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// The deck's cylinder mesh can be divided otherwise (to measure what its facets' edges do), and a
+/// division outside the allowed range is refused, naming the flags, with nothing written.
+#[test]
+fn the_decks_cylinder_mesh_division_is_a_flag() {
+    let out = std::env::temp_dir().join(format!("repose-deck-mesh-{}", std::process::id()));
+    let o = repose(&[
+        "export",
+        "liggghts",
+        "--preset",
+        "presets/paper-anthracite.toml",
+        "--cylinder-segments",
+        "144",
+        "--cylinder-rows",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cylinder = std::fs::read_to_string(out.join("meshes/cylinder.stl")).unwrap();
+    assert_eq!(cylinder.matches("facet normal").count(), 2 * 144);
+    std::fs::remove_dir_all(&out).ok();
+    let o = repose(&[
+        "export",
+        "liggghts",
+        "--preset",
+        "presets/paper-anthracite.toml",
+        "--cylinder-rows",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--cylinder-rows 0"));
+    assert!(!out.exists());
+}

@@ -26,11 +26,12 @@ repose_row() {
 }
 
 # liggghts_row DECK SEED [EXPORT ARGS...]: exports the deck (unless it has run already), runs it, and
-# measures its final heap, as a row.
+# measures its final heap, as a row. $DECK_ARGS adds export flags to every deck (for example
+# "--cylinder-rows 1" to measure the mesh's edges).
 liggghts_row() {
   local deck="$1" seed="$2"; shift 2
   if [ ! -f "$deck/post/final.dump" ]; then
-    "$bin" export liggghts --preset "$preset" "${physics[@]}" --seed "$seed" "$@" --out "$deck" >/dev/null
+    "$bin" export liggghts --preset "$preset" "${physics[@]}" --seed "$seed" ${DECK_ARGS:-} "$@" --out "$deck" >/dev/null
     (cd "$deck" && stdbuf -o0 liggghts -in in.lift -log log.lammps >screen.txt 2>&1)
   fi
   local lift end

@@ -6,7 +6,7 @@ use clap::{Args, Subcommand};
 
 use super::{BadInput, print_json};
 use repose::experiment::column::read_preset_column;
-use repose::experiment::export_liggghts::{ExportError, write_deck};
+use repose::experiment::export_liggghts::{CylinderMesh, ExportError, write_deck};
 use repose::experiment::preset::Preset;
 
 /// What to export.
@@ -35,6 +35,12 @@ pub struct LiggghtsArgs {
     /// clumps (`id x y z radius`, the `column.dump` that `repose run --out` writes when its lift starts).
     #[arg(long)]
     column: Option<PathBuf>,
+    /// Facet pairs around the deck's cylinder mesh (8..=2000).
+    #[arg(long, default_value_t = CylinderMesh::default().segments)]
+    cylinder_segments: usize,
+    /// Rows of facets up the deck's cylinder mesh (1..=200).
+    #[arg(long, default_value_t = CylinderMesh::default().rows)]
+    cylinder_rows: usize,
     /// Print one JSON document on stdout.
     #[arg(long)]
     json: bool,
@@ -57,10 +63,24 @@ pub fn run(a: ExportArgs) -> anyhow::Result<i32> {
         Some(path) => Some(read_preset_column(&preset, path).map_err(|e| BadInput(e.to_string()))?),
         None => None,
     };
-    let files = write_deck(&preset, seed, column.as_deref(), &a.out).map_err(|e| match e {
-        ExportError::Unsupported(m) => anyhow::Error::new(BadInput(m)),
-        other => other.into(),
-    })?;
+    let mesh = CylinderMesh {
+        segments: a.cylinder_segments,
+        rows: a.cylinder_rows,
+    };
+    if !mesh.is_allowed() {
+        return Err(BadInput(format!(
+            "--cylinder-segments {} --cylinder-rows {}: allowed {}",
+            mesh.segments,
+            mesh.rows,
+            CylinderMesh::ALLOWED
+        ))
+        .into());
+    }
+    let files =
+        write_deck(&preset, seed, column.as_deref(), mesh, &a.out).map_err(|e| match e {
+            ExportError::Unsupported(m) => anyhow::Error::new(BadInput(m)),
+            other => other.into(),
+        })?;
     if a.json {
         print_json(&files)?;
     } else {

@@ -50,9 +50,34 @@ pub enum ExportError {
 
 /// Size bins of the exported distribution.
 const SIZE_BINS: usize = 5;
-/// Facets around and up the generated cylinder mesh.
-const CYLINDER_SEGMENTS: usize = 72;
-const CYLINDER_ROWS: usize = 6;
+/// The deck's faceted cylinder: facets around and rows of them up. The default, 72 × 6, is the deck's
+/// usual mesh; other divisions measure what the facets' edges do to the heap (`docs/physics.md` §6.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CylinderMesh {
+    /// Facet pairs around the circumference.
+    pub segments: usize,
+    /// Rows of them up the height.
+    pub rows: usize,
+}
+
+impl Default for CylinderMesh {
+    fn default() -> Self {
+        Self {
+            segments: 72,
+            rows: 6,
+        }
+    }
+}
+
+impl CylinderMesh {
+    /// The allowed divisions: 8 to 2000 around, 1 to 200 up.
+    pub const ALLOWED: &'static str = "segments 8..=2000, rows 1..=200";
+
+    /// Whether the division is allowed.
+    pub fn is_allowed(&self) -> bool {
+        (8..=2000).contains(&self.segments) && (1..=200).contains(&self.rows)
+    }
+}
 
 /// An ASCII STL facet.
 fn facet(out: &mut String, a: [f64; 3], b: [f64; 3], c: [f64; 3]) {
@@ -81,15 +106,15 @@ fn facet(out: &mut String, a: [f64; 3], b: [f64; 3], c: [f64; 3]) {
 }
 
 /// The open cylinder (axis z, bottom rim at z = 0) as an ASCII STL.
-fn cylinder_stl(radius_m: f64, height_m: f64) -> String {
+fn cylinder_stl(radius_m: f64, height_m: f64, mesh: CylinderMesh) -> String {
     let mut out = String::from("solid cylinder\n");
-    for k in 0..CYLINDER_ROWS {
+    for k in 0..mesh.rows {
         let (z0, z1) = (
-            height_m * k as f64 / CYLINDER_ROWS as f64,
-            height_m * (k + 1) as f64 / CYLINDER_ROWS as f64,
+            height_m * k as f64 / mesh.rows as f64,
+            height_m * (k + 1) as f64 / mesh.rows as f64,
         );
-        for i in 0..CYLINDER_SEGMENTS {
-            let angle = |j: usize| std::f64::consts::TAU * j as f64 / CYLINDER_SEGMENTS as f64;
+        for i in 0..mesh.segments {
+            let angle = |j: usize| std::f64::consts::TAU * j as f64 / mesh.segments as f64;
             let (a0, a1) = (angle(i), angle(i + 1));
             let p = |a: f64, z: f64| [radius_m * a.cos(), radius_m * a.sin(), z];
             facet(&mut out, p(a0, z0), p(a0, z1), p(a1, z0));
@@ -117,6 +142,7 @@ pub fn deck(
     preset: &LoadedPreset,
     seed: u64,
     column: Option<&[ColumnBody]>,
+    mesh: CylinderMesh,
 ) -> Result<Vec<(PathBuf, String)>, ExportError> {
     let p = &preset.preset;
     let unsupported =
@@ -358,7 +384,7 @@ print "FINAL atoms=$(atoms) zmax=$(v_zmax) ke=$(ke) time=$(time)"
         (PathBuf::from("clump.multisphere"), multisphere),
         (
             PathBuf::from("meshes/cylinder.stl"),
-            cylinder_stl(0.5 * p.cylinder.diameter_m, p.cylinder.height_m),
+            cylinder_stl(0.5 * p.cylinder.diameter_m, p.cylinder.height_m, mesh),
         ),
         (
             PathBuf::from("meshes/face.stl"),
@@ -453,9 +479,10 @@ pub fn write_deck(
     preset: &LoadedPreset,
     seed: u64,
     column: Option<&[ColumnBody]>,
+    mesh: CylinderMesh,
     out: &Path,
 ) -> Result<Vec<PathBuf>, ExportError> {
-    let files = deck(preset, seed, column)?;
+    let files = deck(preset, seed, column, mesh)?;
     let mkdir = |d: &Path| {
         std::fs::create_dir_all(d).map_err(|source| ExportError::Write {
             file: d.display().to_string(),
