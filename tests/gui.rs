@@ -1114,12 +1114,19 @@ fn the_status_bar_rate_is_the_recent_redraws() {
     let mut h = harness();
     h.run();
     std::thread::sleep(Duration::from_secs(3));
+    let start = Instant::now();
     for _ in 0..20 {
         std::thread::sleep(Duration::from_millis(20));
         h.step();
     }
+    // The frames of the last second were drawn at about 19 / elapsed a second, whatever this machine's
+    // speed; a mean since launch would count the 3 s idle too.
+    let drawn = 19.0 / start.elapsed().as_secs_f64();
     let rate = h.state().redraws_per_s().unwrap();
-    assert!(rate > 25.0, "{rate} redraws/s for a frame every 20 ms");
+    assert!(
+        (rate - drawn).abs() < 0.15 * drawn,
+        "{rate} redraws/s shown, {drawn} drawn"
+    );
     assert!(
         h.query_all_by_label_contains("redraws/s").next().is_some(),
         "the rate is shown"
