@@ -479,8 +479,8 @@ impl SilhouettesView {
                     );
                     self.picture_rects.push((resp.rect, ui.clip_rect()));
                     if let Some(&(pixel_m, base_row, _, band)) = self.geometry.get(k) {
-                        // Drawn over the picture, two points thick: the picture's own one-pixel lines
-                        // can fall between the rows a shrunk texture samples.
+                        // Drawn over the picture two points thick, as the handles a drag moves: they
+                        // stay as visible at any size and zoom as the angles written beside them.
                         let [r, g, b] = BAND.0;
                         let stroke = egui::Stroke::new(2.0, egui::Color32::from_rgb(r, g, b));
                         let painter = ui.painter_at(resp.rect);
@@ -539,15 +539,19 @@ fn phase_name(phase: u8) -> &'static str {
     }
 }
 
-/// A picture as a texture of the view's name.
+/// A picture as a texture of the view's name: pixels kept sharp when enlarged, and averaged (mipmapped)
+/// when the picture is shown smaller than its pixels, so its one-pixel lines (boundary, band, fits) fade
+/// rather than vanish between sampled rows.
 fn texture(ctx: &egui::Context, view: View, img: &image::RgbImage) -> egui::TextureHandle {
     let ci =
         egui::ColorImage::from_rgb([img.width() as usize, img.height() as usize], img.as_raw());
-    ctx.load_texture(
-        format!("silhouette-{}", view.name()),
-        ci,
-        egui::TextureOptions::NEAREST,
-    )
+    let options = egui::TextureOptions {
+        magnification: egui::TextureFilter::Nearest,
+        minification: egui::TextureFilter::Linear,
+        mipmap_mode: Some(egui::TextureFilter::Linear),
+        ..egui::TextureOptions::NEAREST
+    };
+    ctx.load_texture(format!("silhouette-{}", view.name()), ci, options)
 }
 
 /// The angles as text over a picture: each flank's at its top corner, the mean at the top centre (as
