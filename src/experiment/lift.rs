@@ -63,6 +63,13 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// The phase of a recording's code (`None` for a code no phase has).
+    pub fn from_code(code: u8) -> Option<Self> {
+        [Phase::Fill, Phase::Settle, Phase::Lift, Phase::Post]
+            .into_iter()
+            .find(|p| p.code() == code)
+    }
+
     /// Code used in recordings.
     pub fn code(self) -> u8 {
         match self {

@@ -600,9 +600,7 @@ impl RunView {
                 egui::pos2(x_of(self.frames[k - 1].time_s), rect.bottom()),
             );
             painter.rect_filled(r, 0.0, colours[phase as usize % 4]);
-            let name = [Phase::Fill, Phase::Settle, Phase::Lift, Phase::Post]
-                .get(phase as usize)
-                .map_or("?", |p| p.name());
+            let name = Phase::from_code(phase).map_or("?", Phase::name);
             // The name where it fits in its stretch of the bar, else a shorter one, else none (the
             // slider's label says the shown frame's phase).
             let short = if phase == Phase::Post.code() {

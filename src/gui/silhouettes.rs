@@ -13,6 +13,7 @@ use crate::experiment::frame_series::FrameSeries;
 use crate::experiment::heap::{
     HeapAngles, HeapImaging, frame_spheres, measure_heap, overlay_unlabelled,
 };
+use crate::experiment::lift::Phase;
 use crate::experiment::recording::{Frame, Header};
 use crate::imaging::overlay::BAND;
 use crate::imaging::silhouette::{Silhouette, View};
@@ -136,7 +137,8 @@ impl SilhouettesView {
                 run.follow = false;
             }
             if let Some(f) = run.frames.get(run.frame) {
-                ui.label(format!("t = {:.2} s, {}", f.time_s, phase_name(f.phase)));
+                let phase = Phase::from_code(f.phase).map_or("?", Phase::name);
+                ui.label(format!("t = {:.2} s, {phase}", f.time_s));
             }
             if ui.button("last").clicked() {
                 run.select_last_frame();
@@ -527,16 +529,6 @@ struct PictureLabels {
     flanks: Vec<(Side, f64)>,
     /// Their mean, degrees.
     mean_deg: f64,
-}
-
-/// The lift's phase codes in words (`recording::Frame::phase`).
-fn phase_name(phase: u8) -> &'static str {
-    match phase {
-        0 => "fill",
-        1 => "settling",
-        2 => "lift",
-        _ => "settling after the lift",
-    }
 }
 
 /// A picture as a texture of the view's name: pixels kept sharp when enlarged, and averaged (mipmapped)
