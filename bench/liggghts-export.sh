@@ -5,7 +5,7 @@
 #
 #   bench/liggghts-export.sh [PRESET] [N]     (default: presets/demo-fast.toml, 3)
 # Output also in results/liggghts-export.txt. The two codes' rolling torques differ by design (see
-# src/experiment/export_liggghts.rs), so their angles need not agree.
+# src/experiment/interop/export_liggghts.rs), so their angles need not agree.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 preset="${1:-$here/presets/demo-fast.toml}"

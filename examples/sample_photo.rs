@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 use image::{GrayImage, Luma};
-use repose::experiment::recording::Recording;
+use repose::experiment::formats::recording::Recording;
 use repose::rng::SeededRng;
 
 /// Pixel size, m.

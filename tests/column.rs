@@ -1,4 +1,4 @@
-//! A filled column written as a dump and read back (`experiment::column`): the split experiment's two
+//! A filled column written as a dump and read back (`experiment::formats::column`): the split experiment's two
 //! halves rest on it. A lift writes its column as the lift starts; reading it rebuilds every clump (scale,
 //! centre, orientation) so that its spheres are where the file has them; a lift started from it runs
 //! from the settle; files that are not a column of the preset's clumps are refused with the reason.
@@ -8,7 +8,7 @@ use std::path::Path;
 
 use glam::DVec3;
 use repose::dem::{BodySpec, PairTable, World, WorldConfig};
-use repose::experiment::column::{ColumnError, read_preset_column, write_column};
+use repose::experiment::formats::column::{ColumnError, read_preset_column, write_column};
 use repose::experiment::lift::{LiftOptions, Phase, run_lift};
 use repose::experiment::preset::TemplateFile;
 use repose::experiment::preset::{LoadedPreset, Preset};
@@ -113,7 +113,7 @@ fn a_column_round_trips_and_a_lift_starts_from_it() {
     .unwrap();
     assert_eq!(outcome.phases[0].phase, Phase::Settle);
     assert_eq!(outcome.phases.len(), 3, "settle, lift, settle after lift");
-    assert_eq!(outcome.world.bodies.len(), 60);
+    assert_eq!(outcome.world.bodies().len(), 60);
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -94,7 +94,7 @@ fn a_collision_ends_the_same_however_its_pair_is_ordered() {
     );
     let state = |w: &World| {
         let a = w.body_index(repose::dem::BodyId(1));
-        (w.bodies.vel[a], w.bodies.omega[a])
+        (w.bodies().vel[a], w.bodies().omega[a])
     };
     let ((v_q, w_q), (v_s, w_s)) = (state(&quiet), state(&swept));
     let dv = (v_q - v_s).length() / v_q.length();

@@ -153,7 +153,7 @@ fn state_hash(w: &World) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     for id in w.body_ids() {
         let b = w.body_index(id);
-        let bodies = &w.bodies;
+        let bodies = &w.bodies();
         for v in [
             bodies.pos[b],
             bodies.vel[b],
@@ -164,12 +164,12 @@ fn state_hash(w: &World) -> u64 {
         ] {
             v.to_array().map(f64::to_bits).hash(&mut h);
         }
-        w.bodies.quat[b].to_array().map(f64::to_bits).hash(&mut h);
+        w.bodies().quat[b].to_array().map(f64::to_bits).hash(&mut h);
         // The sphere arrays too: the fused pass leaves them to be brought up to the bodies later, and
         // a world must never be seen with them behind.
         let first = bodies.first_sphere[b] as usize;
         for s in first..first + bodies.sphere_count[b] as usize {
-            for v in [w.spheres.pos[s], w.spheres.vel[s]] {
+            for v in [w.spheres().pos[s], w.spheres().vel[s]] {
                 v.to_array().map(f64::to_bits).hash(&mut h);
             }
         }
@@ -208,7 +208,7 @@ fn bit_identical_with_any_thread_count() {
 /// Largest distance between the same body's centre in the two worlds, m.
 fn largest_offset(a: &World, b: &World) -> f64 {
     a.body_ids()
-        .map(|id| (a.bodies.pos[a.body_index(id)] - b.bodies.pos[b.body_index(id)]).length())
+        .map(|id| (a.bodies().pos[a.body_index(id)] - b.bodies().pos[b.body_index(id)]).length())
         .fold(0.0, f64::max)
 }
 
@@ -241,8 +241,8 @@ fn renumbering_changes_only_the_order_of_sums() {
     assert!(offset < 1e-9, "bodies differ by {offset:.3e} m");
     for id in plain.body_ids() {
         let (p, s) = (plain.body_index(id), spatial.body_index(id));
-        assert_eq!(plain.bodies.tag[p], spatial.bodies.tag[s]);
-        assert_eq!(plain.bodies.mass_kg[p], spatial.bodies.mass_kg[s]);
+        assert_eq!(plain.bodies().tag[p], spatial.bodies().tag[s]);
+        assert_eq!(plain.bodies().mass_kg[p], spatial.bodies().mass_kg[s]);
     }
 }
 
@@ -400,7 +400,7 @@ fn kill_plane_in_the_fused_pass_gives_the_same_bits() {
     const STEPS: u64 = 1500;
     let run = |fused: bool| {
         let mut w = scene(true, false, fused);
-        w.config.kill_below_z_m = Some(0.012);
+        w.set_kill_below(Some(0.012));
         let mut removed = Vec::new();
         while w.steps < STEPS {
             w.run_steps(7.min(STEPS - w.steps));
@@ -484,7 +484,7 @@ fn rolling_vector_models_give_the_same_bits() {
             .unwrap();
         pool.install(|| {
             let mut w = scene(true, clumps, fused);
-            w.config.model = model;
+            w.set_model(model);
             let mut contacts = 0;
             while w.steps < STEPS {
                 w.run_steps(7.min(STEPS - w.steps));
@@ -541,8 +541,8 @@ fn slot_rows_left_unwritten_are_never_read() {
                 "default model, {case}"
             );
             poisoned.poison_unwritten_slot_rows();
-            clean.config.model = reads_both;
-            poisoned.config.model = reads_both;
+            clean.set_model(reads_both);
+            poisoned.set_model(reads_both);
             let mut contacts = 0;
             for _ in 0..150 {
                 clean.run_steps(7);
@@ -574,7 +574,7 @@ fn worst_pair_overlap_is_the_largest_over_all_sphere_pairs() {
         let mut last = 0.0;
         for step in 0..400 {
             w.step();
-            let s = &w.spheres;
+            let s = &w.spheres();
             let mut largest = 0.0f64;
             for i in 0..s.pos.len() {
                 for j in i + 1..s.pos.len() {

@@ -5,8 +5,8 @@
 
 use proptest::prelude::*;
 use repose::doe::design::DesignFile;
+use repose::experiment::formats::recording::Recording;
 use repose::experiment::preset::Preset;
-use repose::experiment::recording::Recording;
 use repose::imaging::photo::decode_gray;
 
 const PAPER: &str = include_str!("../presets/paper-anthracite.toml");

@@ -4,9 +4,9 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
+use repose::experiment::formats::recording::Recording;
 use repose::experiment::lift::{LiftOptions, Phase, RunError, run_lift};
 use repose::experiment::preset::Preset;
-use repose::experiment::recording::Recording;
 use repose::experiment::run::run_and_measure;
 
 fn tiny(extra: &[&str]) -> repose::experiment::preset::LoadedPreset {
@@ -293,5 +293,5 @@ fn the_factory_keeps_its_rate() {
         "the fill of 100 clumps at 400/s ended at {:.3} s (allowed: {allowed:.3} s)",
         settle.start_s
     );
-    assert_eq!(outcome.world.bodies.len(), 100);
+    assert_eq!(outcome.world.bodies().len(), 100);
 }

@@ -144,7 +144,7 @@ fn replay(case: &str) -> Replay {
             },
             s,
         ));
-        world.walls[k].velocity_m_s = DVec3::new(0.0, 0.0, meta.cylinder_speed_m_s);
+        world.wall_mut(k).velocity_m_s = DVec3::new(0.0, 0.0, meta.cylinder_speed_m_s);
     }
     let lump = TemplateFile::find("coal-10-ball", Some(&repo().join("presets")))
         .unwrap()
@@ -196,7 +196,7 @@ fn replay(case: &str) -> Replay {
             frame
                 .iter()
                 .map(|reference| {
-                    let b = &world.bodies;
+                    let b = &world.bodies();
                     let k = reference.body;
                     let arm = b.quat[k] * offsets[k];
                     let ours = Sample {

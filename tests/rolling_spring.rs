@@ -95,12 +95,12 @@ fn spinning_pair() -> (f64, f64) {
     let mut world = World::new(table, config);
     // About the equilibrium overlap under 1 N (1e-5 m), so the contact settles at once.
     let delta = 1e-5;
-    for (sign, b) in [(1.0, 0usize), (-1.0, 1)] {
+    for sign in [1.0, -1.0] {
         let at = DVec3::new(0.0, 0.0, sign * (R - 0.5 * delta));
-        world.add_body(&spec(&mp, c, at, DVec3::ZERO, DVec3::X * sign * OMEGA0));
-        world.bodies.applied_force[b] = DVec3::new(0.0, 0.0, -sign * 1.0);
+        let ball = world.add_body(&spec(&mp, c, at, DVec3::ZERO, DVec3::X * sign * OMEGA0));
+        world.set_applied_force(ball, DVec3::new(0.0, 0.0, -sign * 1.0));
     }
-    run(&mut world, |w| w.bodies.omega[0].x)
+    run(&mut world, |w| w.bodies().omega[0].x)
 }
 
 #[test]
@@ -136,7 +136,7 @@ fn a_wall_contact_keeps_its_rolling_spring() {
     let at = DVec3::new(0.0, 0.0, R - delta);
     let v0 = OMEGA0 * (R - delta);
     world.add_body(&spec(&mp, c, at, DVec3::X * v0, DVec3::Y * OMEGA0));
-    let (lowest, _) = run(&mut world, |w| w.bodies.omega[0].y);
+    let (lowest, _) = run(&mut world, |w| w.bodies().omega[0].y);
     assert!(
         lowest < -0.1 * OMEGA0,
         "the roll never swung back: lowest ω_y = {lowest} rad/s"

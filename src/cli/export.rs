@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 
 use super::{BadInput, print_json};
-use repose::experiment::column::read_preset_column;
-use repose::experiment::export_liggghts::{CylinderMesh, ExportError, write_deck};
+use repose::experiment::formats::column::read_preset_column;
+use repose::experiment::interop::export_liggghts::{CylinderMesh, ExportError, write_deck};
 use repose::experiment::preset::Preset;
 
 /// What to export.

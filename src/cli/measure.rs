@@ -121,8 +121,8 @@ fn write_view_overlays(
 
 /// Measures a frame of a recording, by default exactly as the run that wrote it did.
 fn measure_recording(a: &MeasureArgs) -> anyhow::Result<i32> {
+    use repose::experiment::formats::recording::Recording;
     use repose::experiment::heap::{HeapImaging, frame_spheres, measure_heap};
-    use repose::experiment::recording::Recording;
     let rec = Recording::read(&a.image).map_err(|e| BadInput(e.to_string()))?;
     let mut imaging = HeapImaging::of_recording(&rec.header);
     imaging.band = a.band(imaging.band)?;
@@ -193,7 +193,7 @@ enum ParticleKind {
 
 /// A CSV by its extension, a dump by its first bytes (`ITEM:`).
 fn particle_file_kind(path: &std::path::Path) -> Option<ParticleKind> {
-    use repose::experiment::particle_file::looks_like_dump;
+    use repose::experiment::formats::particle_file::looks_like_dump;
     if path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
@@ -219,10 +219,10 @@ struct ParticleResult {
 
 /// Measures the heap in another code's particle file, as a simulated heap is measured.
 fn measure_particles(a: &MeasureArgs, kind: ParticleKind) -> anyhow::Result<i32> {
-    use repose::experiment::heap::{HeapImaging, measure_heap};
-    use repose::experiment::particle_file::{
+    use repose::experiment::formats::particle_file::{
         CsvColumns, FileFrame, Up, read_csv, read_dump, spheres_in_frame,
     };
+    use repose::experiment::heap::{HeapImaging, measure_heap};
     let name = a.image.display().to_string();
     let up =
         Up::parse(&a.up).ok_or_else(|| BadInput(format!("--up {}: allowed x, y or z", a.up)))?;

@@ -7,7 +7,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::{BadInput, print_json, with_threads};
-use repose::experiment::column::read_preset_column;
+use repose::experiment::formats::column::read_preset_column;
 use repose::experiment::lift::{LiftOptions, Progress, RunError};
 use repose::experiment::preset::Preset;
 use repose::experiment::run::{RunFailure, run_and_measure_with};

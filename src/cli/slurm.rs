@@ -6,7 +6,7 @@ use clap::Args;
 
 use super::{BadInput, print_json};
 use repose::experiment::campaign::Campaign;
-use repose::experiment::slurm::{SlurmError, SlurmOptions, write_jobs};
+use repose::experiment::interop::slurm::{SlurmError, SlurmOptions, write_jobs};
 
 /// Flags of `repose slurm`.
 #[derive(Debug, Args)]

@@ -11,11 +11,11 @@ pub mod health;
 pub mod integrate;
 pub mod material;
 pub mod mixing;
-pub mod neighbor;
+pub(crate) mod neighbor;
 mod pair_kernel;
-pub mod renumber;
+pub(crate) mod renumber;
 mod richardson_lanes;
-pub mod team;
+pub(crate) mod team;
 pub mod timestep;
 mod wall_stage;
 pub mod walls;
@@ -25,7 +25,7 @@ pub use bodies::{Bodies, BodyId, BodySpec, Spheres};
 pub use clump::{ClumpTemplate, MassProperties, TemplateSphere};
 pub use material::{Interaction, Material};
 pub use mixing::{MaterialId, PairParams, PairTable};
-pub use walls::{Wall, WallShape};
+pub use walls::{Wall, WallId, WallShape};
 pub use world::{World, WorldConfig};
 
 /// Errors of the engine.

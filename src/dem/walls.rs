@@ -38,6 +38,10 @@ pub enum WallShape {
     },
 }
 
+/// A wall of a world: its place in the order the walls were added ([`crate::dem::World::add_wall`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct WallId(pub u32);
+
 /// A wall: shape, material and a prescribed translation velocity.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Wall {

@@ -54,7 +54,7 @@ use crate::dem::integrate::RotationScheme;
 use crate::dem::mixing::PairTable;
 use crate::dem::neighbor::NeighborList;
 use crate::dem::team::Team;
-use crate::dem::walls::Wall;
+use crate::dem::walls::{Wall, WallId};
 
 /// Opt-in limiter against CDT chatter at rest (docs/physics.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -222,17 +222,16 @@ impl PhaseTimes {
 
 /// Bodies, walls, materials and the pipeline state.
 #[derive(Clone, Debug)]
+///
+/// The state is private: what the step caches from it (the dense pair table from `table`, the skin in
+/// the neighbour list, the pair constants from radii and masses, the slot records from the bodies)
+/// stays true because every change goes through a method that knows what it invalidates.
 pub struct World {
-    /// Rigid bodies.
-    pub bodies: Bodies,
-    /// Their sphere elements.
-    pub spheres: Spheres,
-    /// Walls.
-    pub walls: Vec<Wall>,
-    /// Materials and their pair parameters.
-    pub table: PairTable,
-    /// Fixed settings.
-    pub config: WorldConfig,
+    bodies: Bodies,
+    spheres: Spheres,
+    walls: Vec<Wall>,
+    table: PairTable,
+    config: WorldConfig,
     /// Simulated time, s.
     pub time_s: f64,
     /// Steps taken.
@@ -246,6 +245,9 @@ pub struct World {
     /// Largest sphere–sphere overlap of the last evaluation as a fraction of the smaller radius, and the
     /// index of its pair in [`World::neighbor_pair_list`] (`usize::MAX` when no pair touches).
     pub worst_pair_overlap: (f64, usize),
+    /// The largest of those overlaps over every evaluation since the world was made (what a time-step
+    /// study compares: the health monitor sees only the ones above its limit).
+    peak_pair_overlap: f64,
     /// Phase timings.
     pub times: PhaseTimes,
     neighbors: NeighborList,
@@ -362,6 +364,7 @@ impl World {
             last_pair_contacts: 0,
             last_wall_contacts: 0,
             worst_pair_overlap: (0.0, usize::MAX),
+            peak_pair_overlap: 0.0,
             times: PhaseTimes::default(),
             kin: Vec::new(),
             balls: Vec::new(),
@@ -404,11 +407,70 @@ impl World {
         self.index_of_id[id.creation_index()] as usize
     }
 
-    /// Adds a wall; returns its index.
-    pub fn add_wall(&mut self, wall: Wall) -> usize {
+    /// Adds a wall; returns its id.
+    pub fn add_wall(&mut self, wall: Wall) -> WallId {
         self.walls.push(wall);
         self.dirty = true;
-        self.walls.len() - 1
+        WallId(self.walls.len() as u32 - 1)
+    }
+
+    /// The rigid bodies, by storage index ([`World::body_index`] finds a body's).
+    pub fn bodies(&self) -> &Bodies {
+        &self.bodies
+    }
+
+    /// Their sphere elements, by storage index.
+    pub fn spheres(&self) -> &Spheres {
+        &self.spheres
+    }
+
+    /// The walls, in the order they were added (a wall's [`WallId`] is its place here).
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    /// The wall with id `id`.
+    pub fn wall(&self, id: WallId) -> &Wall {
+        &self.walls[id.0 as usize]
+    }
+
+    /// The wall with id `id`, to change its velocity or take it out (`active`); a wall that moves
+    /// more than half the skin triggers a neighbour rebuild by itself.
+    pub fn wall_mut(&mut self, id: WallId) -> &mut Wall {
+        &mut self.walls[id.0 as usize]
+    }
+
+    /// The materials and their pair parameters (fixed when the world is made).
+    pub fn table(&self) -> &PairTable {
+        &self.table
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    /// Gravity from the next step on, m/s² (the tilt test turns it).
+    pub fn set_gravity(&mut self, gravity_m_s2: DVec3) {
+        self.config.gravity_m_s2 = gravity_m_s2;
+    }
+
+    /// The contact model from the next step on (a model that gains or loses the rolling spring or
+    /// rolling vectors gets its per-contact columns at that step).
+    pub fn set_model(&mut self, model: ContactModel) {
+        self.config.model = model;
+    }
+
+    /// The kill plane from the next step on, m.
+    pub fn set_kill_below(&mut self, z_m: Option<f64>) {
+        self.config.kill_below_z_m = z_m;
+    }
+
+    /// An external force on the body with id `id` from the next step on, N (verification cases load
+    /// a body through it).
+    pub fn set_applied_force(&mut self, id: BodyId, force_n: DVec3) {
+        let b = self.body_index(id);
+        self.bodies.applied_force[b] = force_n;
     }
 
     /// Removes a body from the simulation (its slot stays, inactive).
@@ -420,6 +482,11 @@ impl World {
             self.bodies.omega[b] = DVec3::ZERO;
             self.dirty = true;
         }
+    }
+
+    /// The largest sphere–sphere overlap of any evaluation so far, as a fraction of the smaller radius.
+    pub fn peak_pair_overlap(&self) -> f64 {
+        self.peak_pair_overlap
     }
 
     /// Number of neighbour-list builds so far.

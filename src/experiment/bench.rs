@@ -233,22 +233,22 @@ pub fn run_bench(setup: &BenchSetup, threads: usize) -> Result<BenchResult, DemE
     let t1 = Instant::now();
     world.run_steps(setup.steps);
     let timed = t1.elapsed();
-    let n = world.spheres.pos.len() as f64;
+    let n = world.spheres().pos.len() as f64;
     let sphere_steps = n * setup.steps.max(1) as f64;
     let after = world.times;
     let ns = per_sphere_step(timed, sphere_steps);
     Ok(BenchResult {
         ns_per_sphere_step: ns,
         sphere_steps_per_s: 1e9 / ns,
-        spheres: world.spheres.pos.len(),
+        spheres: world.spheres().pos.len(),
         steps: setup.steps,
         threads,
         contacts_per_sphere: (2 * world.last_pair_contacts + world.last_wall_contacts) as f64 / n,
         neighbor_pairs_per_sphere: world.neighbor_pairs() as f64 / n,
         neighbor_builds: world.neighbor_builds() - builds_before,
-        kinetic_energy_j: world.bodies.kinetic_energy(),
+        kinetic_energy_j: world.bodies().kinetic_energy(),
         bed_top_m: world
-            .spheres
+            .spheres()
             .pos
             .iter()
             .map(|p| p.z)

@@ -16,8 +16,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 
 use super::campaign::run_seed;
-use super::preset::LoadedPreset;
-use super::preset_fields::{Field, Kind};
 use super::run::run_and_measure;
 use super::workers::{Next, run_queue};
 use crate::doe::DoeError;
@@ -27,6 +25,8 @@ use crate::doe::sequential::{
     lifts_for_tolerance,
 };
 use crate::doe::solve::Interval;
+use crate::experiment::preset::LoadedPreset;
+use crate::experiment::preset::fields::{Field, Kind};
 use crate::fsutil::atomic_write;
 
 /// Errors of a calibration.

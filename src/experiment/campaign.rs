@@ -14,12 +14,12 @@ use serde::Serialize;
 
 use super::events::{BatchEvent, RunId};
 use super::lift::RunError;
-use super::preset::{LoadedPreset, Preset, PresetError};
 use super::run::{RunFailure, run_and_measure};
 use super::workers::{Next, run_queue};
 use crate::doe::DoeError;
 use crate::doe::analysis::Dataset;
 use crate::doe::design::{DesignFile, DesignPoint, SeedPlan};
+use crate::experiment::preset::{LoadedPreset, Preset, PresetError};
 use crate::fsutil::atomic_write;
 
 /// Errors of a campaign.

@@ -1,7 +1,7 @@
 //! A recording as time series, for the plot beside the silhouettes: per frame the clumps' mean speed
 //! since the frame before and the height of the heap's top.
 
-use super::recording::{Frame, Header};
+use crate::experiment::formats::recording::{Frame, Header};
 
 /// Per-frame quantities of a recording, aligned with its frames.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -80,7 +80,7 @@ mod tests {
     use glam::{Quat, Vec3};
 
     use super::*;
-    use crate::experiment::recording::{RecordedBody, RecordedTemplate};
+    use crate::experiment::formats::recording::{RecordedBody, RecordedTemplate};
 
     /// Two clumps of one unit sphere (radius 0.01): one falls 0.02 m per 0.1 s, one rests on the plate.
     #[test]

@@ -3,9 +3,9 @@
 use glam::DVec3;
 use serde::Serialize;
 
-use super::preset::Preset;
-use super::recording::Header;
 use crate::dem::World;
+use crate::experiment::formats::recording::Header;
+use crate::experiment::preset::Preset;
 use crate::imaging::profile::{Frame, measure_binary};
 use crate::imaging::silhouette::{Silhouette, View};
 use crate::imaging::{FitBand, HeapMeasurement, ImagingError, overlay};
@@ -150,9 +150,9 @@ impl HeapViews {
 
 /// Sphere centres and radii of the active bodies.
 pub fn heap_spheres(world: &World) -> Vec<(DVec3, f64)> {
-    (0..world.spheres.pos.len())
-        .filter(|&s| world.bodies.active[world.spheres.body[s] as usize])
-        .map(|s| (world.spheres.pos[s], world.spheres.radius_m[s]))
+    (0..world.spheres().pos.len())
+        .filter(|&s| world.bodies().active[world.spheres().body[s] as usize])
+        .map(|s| (world.spheres().pos[s], world.spheres().radius_m[s]))
         .collect()
 }
 
@@ -296,8 +296,8 @@ pub fn flank_records(views: &[ViewMeasurement]) -> Vec<FlankRecord> {
 
 /// The spheres of a recorded frame, as the heap measurement reads them.
 pub fn frame_spheres(
-    frame: &super::recording::Frame,
-    header: &super::recording::Header,
+    frame: &crate::experiment::formats::recording::Frame,
+    header: &crate::experiment::formats::recording::Header,
 ) -> Vec<(DVec3, f64)> {
     frame
         .spheres(header)

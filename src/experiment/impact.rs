@@ -169,10 +169,11 @@ pub fn run_impact(setup: &ImpactSetup) -> Result<ImpactResult, DemError> {
         omega,
         tag: 0,
     };
-    world.add_body(&spec(DVec3::new(0.0, 0.0, r + gap), v, w));
+    let upper = world.add_body(&spec(DVec3::new(0.0, 0.0, r + gap), v, w));
     let two_spheres = setup.target == ImpactTarget::Sphere;
+    let mut lower = None;
     if two_spheres {
-        world.add_body(&spec(DVec3::new(0.0, 0.0, -(r + gap)), -v, -w));
+        lower = Some(world.add_body(&spec(DVec3::new(0.0, 0.0, -(r + gap)), -v, -w)));
     } else {
         world.add_wall(Wall::fixed(
             WallShape::Plane {
@@ -183,18 +184,20 @@ pub fn run_impact(setup: &ImpactSetup) -> Result<ImpactResult, DemError> {
         ));
     }
 
+    let upper_pos = |world: &World| world.bodies().pos[world.body_index(upper)];
+    let upper_vel = |world: &World| world.bodies().vel[world.body_index(upper)];
     let overlap = |world: &World| -> f64 {
-        if two_spheres {
-            2.0 * r - (world.bodies.pos[0] - world.bodies.pos[1]).length()
-        } else {
-            r - world.bodies.pos[0].z
+        match lower {
+            Some(id) => {
+                2.0 * r - (upper_pos(world) - world.bodies().pos[world.body_index(id)]).length()
+            }
+            None => r - upper_pos(world).z,
         }
     };
     let rel_normal_velocity = |world: &World| -> f64 {
-        if two_spheres {
-            (world.bodies.vel[0] - world.bodies.vel[1]).z
-        } else {
-            world.bodies.vel[0].z
+        match lower {
+            Some(id) => (upper_vel(world) - world.bodies().vel[world.body_index(id)]).z,
+            None => upper_vel(world).z,
         }
     };
     let v_before = -rel_normal_velocity(&world);
@@ -207,7 +210,7 @@ pub fn run_impact(setup: &ImpactSetup) -> Result<ImpactResult, DemError> {
         let d = overlap(&world);
         max_overlap = max_overlap.max(d);
         if d > 0.0 {
-            max_force = max_force.max(world.bodies.force[0].z);
+            max_force = max_force.max(world.bodies().force[world.body_index(upper)].z);
         }
         let crossing = |t0: f64, d0: f64, t1: f64, d1: f64| t0 + (t1 - t0) * d0 / (d0 - d1);
         if t_start.is_none() && prev.1 <= 0.0 && d > 0.0 {
@@ -225,8 +228,8 @@ pub fn run_impact(setup: &ImpactSetup) -> Result<ImpactResult, DemError> {
         (Some(a), Some(b)) => b - a,
         _ => f64::NAN,
     };
-    let vel = world.bodies.vel[0];
-    let omega = world.bodies.omega[0];
+    let vel = upper_vel(&world);
+    let omega = world.bodies().omega[world.body_index(upper)];
     Ok(ImpactResult {
         contact_time_s: contact_time,
         max_overlap_m: max_overlap,

@@ -17,16 +17,16 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
-use super::column::{ColumnBody, ColumnError, write_column};
 use super::fill::{Stream, StreamSpec};
-use super::preset::{LoadedPreset, TemplateFile};
-use super::recording::{
-    Frame, Header, RecordedImaging, RecordingError, RecordingWriter, recorded_template,
-};
 use crate::dem::timestep::rayleigh_time_step_s;
-use crate::dem::walls::{Wall, WallShape};
+use crate::dem::walls::{Wall, WallId, WallShape};
 use crate::dem::world::StopWhen;
 use crate::dem::{BodySpec, DemError, MassProperties, PairTable, World, WorldConfig};
+use crate::experiment::formats::column::{ColumnBody, ColumnError, write_column};
+use crate::experiment::formats::recording::{
+    Frame, Header, RecordedImaging, RecordingError, RecordingWriter, recorded_template,
+};
+use crate::experiment::preset::{LoadedPreset, TemplateFile};
 
 /// Errors of an experiment run.
 #[derive(Debug, thiserror::Error)]
@@ -142,9 +142,9 @@ pub struct LiftOptions<'a> {
     /// Receives the recording as it is made (the app scrubs it while the run goes on).
     pub frames: Option<&'a mut (dyn FnMut(FrameEvent) + Send)>,
     /// Start from this filled column (at rest) instead of the factory's fill: the run begins with the
-    /// settle (the split experiment, `column.rs`).
+    /// settle (the split experiment, `formats/column.rs`).
     pub column: Option<Vec<ColumnBody>>,
-    /// Where to write the column as the lift starts (a LIGGGHTS dump, `column.rs`).
+    /// Where to write the column as the lift starts (a LIGGGHTS dump, `formats/column.rs`).
     pub column_out: Option<PathBuf>,
 }
 
@@ -293,14 +293,14 @@ fn simulate(
     unit: &MassProperties,
     radii_ref: &[f64],
     (scale_min, scale_max): (f64, f64),
-    cylinder: usize,
+    cylinder: WallId,
     recorder: &mut Recorder<'_, '_>,
     cancel: Option<&AtomicBool>,
     (column, column_out): (Option<Vec<ColumnBody>>, Option<&std::path::Path>),
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Vec<f32>, Vec<PhaseMark>), RunError> {
     let p = &preset.preset;
-    let dt = world.config.dt_s;
+    let dt = world.config().dt_s;
     let unit_offsets: Vec<DVec3> = unit
         .principal_offsets_m
         .iter()
@@ -320,7 +320,7 @@ fn simulate(
     let mut scales: Vec<f32> = Vec::new();
     let fill_done = |world: &World, made: usize| {
         if p.particles.fill_mass_kg > 0.0 {
-            world.bodies.mass_kg.iter().sum::<f64>() >= p.particles.fill_mass_kg
+            world.bodies().mass_kg.iter().sum::<f64>() >= p.particles.fill_mass_kg
         } else {
             made >= p.particles.count
         }
@@ -463,8 +463,8 @@ fn simulate(
                 p.numerics.max_overlap_fraction,
             )
             .map_err(|e| RunError::Failed(e.to_string()))?;
-            let active = world.bodies.active.iter().filter(|a| **a).count().max(1);
-            ke_per_clump = world.bodies.kinetic_energy() / active as f64;
+            let active = world.bodies().active.iter().filter(|a| **a).count().max(1);
+            ke_per_clump = world.bodies().kinetic_energy() / active as f64;
             if !ke_per_clump.is_finite() {
                 return Err(RunError::Failed(format!(
                     "non-finite kinetic energy at t = {:.4} s (step {}); try a smaller numerics.dt_fraction_of_rayleigh",
@@ -498,26 +498,26 @@ fn simulate(
                         write_column(path, world, t)?;
                     }
                     lift_start_z = cylinder_base_z(world, cylinder);
-                    world.walls[cylinder].velocity_m_s =
+                    world.wall_mut(cylinder).velocity_m_s =
                         DVec3::new(0.0, 0.0, p.cylinder.lift_speed_m_s);
                     Some(Phase::Lift)
                 }
                 Phase::Lift => {
                     let rim = cylinder_base_z(world, cylinder);
                     let top = world
-                        .spheres
+                        .spheres()
                         .pos
                         .iter()
-                        .zip(&world.spheres.radius_m)
-                        .zip(&world.spheres.body)
-                        .filter(|((_, _), b)| world.bodies.active[**b as usize])
+                        .zip(&world.spheres().radius_m)
+                        .zip(&world.spheres().body)
+                        .filter(|((_, _), b)| world.bodies().active[**b as usize])
                         .map(|((x, r), _)| x.z + r)
                         .fold(0.0, f64::max);
                     if rim > top + p.cylinder.clearance_m
                         || rim - lift_start_z >= p.cylinder.lift_max_m
                     {
-                        world.walls[cylinder].velocity_m_s = DVec3::ZERO;
-                        world.walls[cylinder].active = false;
+                        world.wall_mut(cylinder).velocity_m_s = DVec3::ZERO;
+                        world.wall_mut(cylinder).active = false;
                         Some(Phase::Post)
                     } else {
                         None
@@ -570,7 +570,7 @@ fn steps_to_next_event(world: &World, filling: bool, next_insert_s: f64, next_fr
     let to_check = CHECK_EVERY - world.steps % CHECK_EVERY;
     let mut t = world.time_s;
     for k in 1..to_check {
-        t += world.config.dt_s;
+        t += world.config().dt_s;
         if t >= next_frame_s || (filling && t >= next_insert_s) {
             return k;
         }
@@ -586,13 +586,13 @@ fn tunnelled(
     half_plate_m: f64,
     dt_fraction: f64,
 ) -> Result<(), RunError> {
-    for b in 0..world.bodies.len() {
-        let id = world.bodies.id[b].creation_index();
-        if world.bodies.active[b] || known.contains(&id) {
+    for b in 0..world.bodies().len() {
+        let id = world.bodies().id[b].creation_index();
+        if world.bodies().active[b] || known.contains(&id) {
             continue;
         }
         known.push(id);
-        let p = world.bodies.pos[b];
+        let p = world.bodies().pos[b];
         if p.x.abs() < 0.9 * half_plate_m && p.y.abs() < 0.9 * half_plate_m {
             return Err(RunError::Failed(format!(
                 "clump {id} passed through the plate at ({:.3}, {:.3}) m, t = {:.4} s (step {}): the time step is too long for its speed; try numerics.dt_fraction_of_rayleigh = {:.3} or slower clumps",
@@ -626,9 +626,9 @@ fn place_is_free(
         .iter()
         .map(|(c, r)| (*c - position).length() + r)
         .fold(0.0, f64::max);
-    let s = &world.spheres;
+    let s = &world.spheres();
     (0..s.pos.len()).all(|k| {
-        !world.bodies.active[s.body[k] as usize]
+        !world.bodies().active[s.body[k] as usize]
             || (s.pos[k] - position).length() >= reach + s.radius_m[k]
             || spheres
                 .iter()
@@ -638,20 +638,20 @@ fn place_is_free(
 
 /// Σ m g z of the active bodies above the plate, J.
 fn potential_energy(world: &World) -> f64 {
-    let g = -world.config.gravity_m_s2.z;
-    (0..world.bodies.len())
-        .filter(|&b| world.bodies.active[b])
-        .map(|b| world.bodies.mass_kg[b] * g * world.bodies.pos[b].z)
+    let g = -world.config().gravity_m_s2.z;
+    (0..world.bodies().len())
+        .filter(|&b| world.bodies().active[b])
+        .map(|b| world.bodies().mass_kg[b] * g * world.bodies().pos[b].z)
         .sum()
 }
 
 /// Kinetic plus potential energy of the active bodies, J.
 fn mechanical_energy(world: &World) -> f64 {
-    world.bodies.kinetic_energy() + potential_energy(world)
+    world.bodies().kinetic_energy() + potential_energy(world)
 }
 
-fn cylinder_base_z(world: &World, cylinder: usize) -> f64 {
-    match world.walls[cylinder].shape {
+fn cylinder_base_z(world: &World, cylinder: WallId) -> f64 {
+    match world.wall(cylinder).shape {
         WallShape::Cylinder { base_center, .. } => base_center.z,
         _ => 0.0,
     }
@@ -669,9 +669,10 @@ impl Recorder<'_, '_> {
         world: &World,
         scales: &[f32],
         phase: Phase,
-        cylinder: usize,
+        cylinder: WallId,
     ) -> Result<(), RunError> {
-        let cyl = world.walls[cylinder]
+        let cyl = world
+            .wall(cylinder)
             .active
             .then(|| cylinder_base_z(world, cylinder));
         if self.writer.is_none() && self.sink.is_none() {
@@ -692,7 +693,7 @@ fn report(
     world: &World,
     phase: Phase,
     ke: f64,
-    cylinder: usize,
+    cylinder: WallId,
     fraction: f64,
     progress: &mut dyn FnMut(&Progress),
 ) {
@@ -700,7 +701,7 @@ fn report(
         phase,
         sim_time_s: world.time_s,
         steps: world.steps,
-        clumps: world.bodies.active.iter().filter(|a| **a).count(),
+        clumps: world.bodies().active.iter().filter(|a| **a).count(),
         removed: world.removed_bodies,
         ke_per_clump_j: ke,
         rim_z_m: cylinder_base_z(world, cylinder),

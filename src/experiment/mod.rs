@@ -1,24 +1,22 @@
-//! Experiments built on the engine: the cylinder lift, impacts, the verification suite, the benchmark bed.
+//! Experiments built on the engine. At this level the workflows: the cylinder lift and its measurement,
+//! impacts, the tilt test, replicates, campaigns, the calibration, the verification suite, the benchmark
+//! bed. In folders of their own: the preset schema (`preset/`: the types, the field table, editing the
+//! text), the file formats (`formats/`) and other codes' interfaces (`interop/`).
 
 pub mod bench;
 pub mod calibration;
 pub mod campaign;
-pub mod column;
 pub mod events;
-pub mod export_liggghts;
 pub mod fill;
+pub mod formats;
 pub mod frame_series;
 pub mod heap;
 pub mod impact;
+pub mod interop;
 pub mod lift;
-pub mod particle_file;
 pub mod preset;
-pub mod preset_fields;
-pub mod preset_text;
-pub mod recording;
 pub mod replicates;
 pub mod run;
-pub mod slurm;
 pub mod tilt;
 pub mod verify;
 mod workers;

@@ -9,10 +9,10 @@ use serde::Serialize;
 
 use super::campaign::run_seed;
 use super::events::{BatchEvent, RunId};
-use super::preset::LoadedPreset;
 use super::run::{RunFailure, run_and_measure};
 use super::workers::{Next, run_queue};
 use crate::doe::noise::HeapSample;
+use crate::experiment::preset::LoadedPreset;
 
 /// One finished replicate.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -8,8 +8,8 @@ use super::heap::{
     FlankRecord, HeapImaging, SkippedView, frame_spheres, measure_heap, overlay_png,
 };
 use super::lift::{LiftOptions, PhaseMark, Progress, RunError, run_lift};
-use super::preset::LoadedPreset;
 use crate::dem::world::{PerPhase, PhaseTimes};
+use crate::experiment::preset::LoadedPreset;
 use crate::fsutil::atomic_write;
 use crate::imaging::{Band, ImagingError};
 
@@ -36,6 +36,9 @@ pub struct RunResult {
     pub final_ke_per_clump_j: f64,
     /// Mean |ω| of the clumps on the plate at the end, rad/s (rolling-friction chatter shows here).
     pub final_mean_omega_rad_s: f64,
+    /// The largest sphere–sphere overlap of the run, as a fraction of the smaller radius (the time
+    /// step's margin: `numerics.max_overlap_fraction` stops a run above it).
+    pub peak_overlap_fraction: f64,
     /// Clumps on the plate at the end.
     pub clumps: usize,
     /// Their spheres.
@@ -44,6 +47,8 @@ pub struct RunResult {
     pub removed: usize,
     /// Steps.
     pub steps: u64,
+    /// Neighbour-list builds (each re-lays the storage; `engine_phases_s.neighbor` is their time).
+    pub neighbor_builds: u64,
     /// Time step, s.
     pub dt_s: f64,
     /// Simulated time, s.
@@ -135,10 +140,10 @@ pub fn run_and_measure_with(
     let angles = heap.angles();
     let paper_views = heap.paper_views();
     let w = &outcome.world;
-    let clumps = w.bodies.active.iter().filter(|a| **a).count();
-    let omega_sum: f64 = (0..w.bodies.len())
-        .filter(|&b| w.bodies.active[b])
-        .map(|b| w.bodies.omega[b].length())
+    let clumps = w.bodies().active.iter().filter(|a| **a).count();
+    let omega_sum: f64 = (0..w.bodies().len())
+        .filter(|&b| w.bodies().active[b])
+        .map(|b| w.bodies().omega[b].length())
         .sum();
     let mut result = RunResult {
         angle_deg: angles.angle_deg,
@@ -149,13 +154,15 @@ pub fn run_and_measure_with(
         skipped_views: angles.skipped_views,
         flanks: angles.paper_flanks,
         azimuth_flanks: angles.azimuth_flanks,
-        final_ke_per_clump_j: w.bodies.kinetic_energy() / clumps.max(1) as f64,
+        final_ke_per_clump_j: w.bodies().kinetic_energy() / clumps.max(1) as f64,
         final_mean_omega_rad_s: omega_sum / clumps.max(1) as f64,
+        peak_overlap_fraction: w.peak_pair_overlap(),
         clumps,
         spheres: spheres.len(),
         removed: w.removed_bodies,
         steps: w.steps,
-        dt_s: w.config.dt_s,
+        neighbor_builds: w.neighbor_builds(),
+        dt_s: w.config().dt_s,
         sim_time_s: w.time_s,
         wall_time_s: outcome.wall_time_s,
         seed: preset.preset.numerics.seed,

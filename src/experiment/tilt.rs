@@ -96,7 +96,7 @@ pub fn run_tilt(s: &TiltSetup) -> Result<TiltResult, DemError> {
         .iter()
         .map(|t| (s.orientation * (t.center_m - mp.center_of_mass_m)).z - t.radius_m)
         .fold(f64::INFINITY, f64::min);
-    world.add_body(&BodySpec {
+    let lump = world.add_body(&BodySpec {
         mass_properties: &mp,
         radii_m: &radii,
         density_kg_m3: s.material.density_kg_m3,
@@ -111,15 +111,17 @@ pub fn run_tilt(s: &TiltSetup) -> Result<TiltResult, DemError> {
         world.step();
     }
     let limit = alpha_c + s.stop_above_rad;
-    while alpha < limit && world.bodies.vel[0].x < s.onset_speed_m_s {
+    let vel = |world: &World| world.bodies().vel[world.body_index(lump)];
+    while alpha < limit && vel(&world).x < s.onset_speed_m_s {
         alpha += s.rate_rad_s * dt;
-        world.config.gravity_m_s2 = gravity_at(alpha);
+        world.set_gravity(gravity_at(alpha));
         world.step();
     }
-    let moved = world.bodies.vel[0].x >= s.onset_speed_m_s;
+    let moved = vel(&world).x >= s.onset_speed_m_s;
     // Rolling shows as spin about y comparable to v / (body size); sliding as translation with little spin.
     let size = s.template.bounding_radius_about(mp.center_of_mass_m);
-    let rolling = world.bodies.omega[0].y.abs() * size > 0.5 * world.bodies.vel[0].x;
+    let omega = world.bodies().omega[world.body_index(lump)];
+    let rolling = omega.y.abs() * size > 0.5 * vel(&world).x;
     let angle = if moved { alpha.to_degrees() } else { f64::NAN };
     Ok(TiltResult {
         slide_angle_deg: angle,

@@ -17,9 +17,9 @@ use super::presets::PresetsView;
 use super::run_view::RunView;
 use super::silhouettes::SilhouettesView;
 use super::validate::ValidateView;
+use crate::experiment::preset::fields::Field;
+use crate::experiment::preset::text as preset_text;
 use crate::experiment::preset::{LoadedPreset, Preset, PresetError};
-use crate::experiment::preset_fields::Field;
-use crate::experiment::preset_text;
 
 /// The built-in presets, so the app works from any folder.
 pub const PAPER_PRESET: &str = include_str!("../../presets/paper-anthracite.toml");

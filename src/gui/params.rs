@@ -3,8 +3,8 @@
 use eframe::egui;
 
 use super::app::App;
+use crate::experiment::preset::fields::{Choice, FIELDS, Field, Kind, Section};
 use crate::experiment::preset::{Preset, PresetError, TemplateFile};
-use crate::experiment::preset_fields::{Choice, FIELDS, Field, Kind, Section};
 
 /// State of the view (none beyond the app's preset).
 #[derive(Default)]

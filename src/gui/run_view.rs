@@ -10,10 +10,10 @@ use super::path_field::{PathField, Purpose};
 use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 use super::scene::{self, Camera, ColourBy, SceneCache};
+use crate::experiment::formats::recording::{Frame, Header, Recording};
 use crate::experiment::heap::{HeapImaging, apex_profile, frame_spheres};
 use crate::experiment::lift::{FrameEvent, LiftOptions, Phase, Progress};
 use crate::experiment::preset::LoadedPreset;
-use crate::experiment::recording::{Frame, Header, Recording};
 use crate::experiment::run::{RunResult, run_and_measure_with};
 use crate::imaging::silhouette::View;
 

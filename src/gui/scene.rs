@@ -18,7 +18,7 @@ use std::sync::Arc;
 use eframe::egui::{self, Color32, Pos2, Stroke, Vec2};
 use glam::Vec3;
 
-use crate::experiment::recording::{Frame, Header};
+use crate::experiment::formats::recording::{Frame, Header};
 
 /// How spheres are coloured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

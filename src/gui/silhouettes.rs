@@ -9,12 +9,12 @@ use super::labelled_drag;
 use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 use super::run_view::RunView;
+use crate::experiment::formats::recording::{Frame, Header};
 use crate::experiment::frame_series::FrameSeries;
 use crate::experiment::heap::{
     HeapAngles, HeapImaging, frame_spheres, measure_heap, overlay_unlabelled,
 };
 use crate::experiment::lift::Phase;
-use crate::experiment::recording::{Frame, Header};
 use crate::imaging::overlay::BAND;
 use crate::imaging::silhouette::{Silhouette, View};
 use crate::imaging::{Band, FitBand, Side};

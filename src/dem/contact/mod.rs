@@ -4,6 +4,8 @@
 //! once per contact) and its slice of the per-contact [`ContactHistory`]. Sign conventions are those of
 //! docs/physics.md §1.1: `en` points from body j to body i, forces are those acting on i.
 
+mod geometry;
+mod history;
 pub mod lanes;
 mod normal;
 mod rolling;
@@ -12,6 +14,11 @@ mod tangential;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+pub use geometry::{
+    PairConstants, sphere_point_normal, sphere_sphere, sphere_sphere_with, sphere_wall_with_normal,
+    spheres_touch, spheres_touch_lanes,
+};
+pub use history::{ContactHistory, HistoryColumns, HistoryLanes, HistoryRows};
 pub use normal::HertzNormal;
 pub use rolling::{
     CdtOptions, EpsdOptions, LeverArm, RollingForce, RollingModel, RollingOmega, RollingTorques,
@@ -20,7 +27,6 @@ pub use tangential::{CoulombReference, MindlinTangential};
 
 use crate::dem::mixing::PairParams;
 use lanes::{Batch, LANES, Real, Row, Vec3, columns, gather};
-use wide::{CmpLt, CmpNe};
 
 /// The state of one side of a contact, as the geometry stage needs it.
 #[derive(Clone, Copy, Debug)]
@@ -156,126 +162,6 @@ impl Coefficients<Batch> {
             tangential_damping: gather(p.map(|q| q.tangential_damping)),
             static_friction: gather(p.map(|q| q.static_friction)),
             rolling_friction: gather(p.map(|q| q.rolling_friction)),
-        }
-    }
-}
-
-/// Per-contact memory carried between steps, as the stages read and write it; stored by columns
-/// ([`HistoryColumns`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ContactHistory {
-    /// Mindlin tangential spring displacement s, m.
-    pub shear_m: DVec3,
-    /// EPSD rolling spring torque, N·m.
-    pub roll_torque_nm: DVec3,
-}
-
-/// The histories of a list of contacts, one column per spring. The rolling spring's column is empty
-/// unless the model has that spring ([`RollingModel::has_spring`]), so that the other models neither
-/// read nor write its memory: with both springs side by side in one record, the default model's pair
-/// phase would stream twice the bytes it uses (without the rolling column it is 2.5–3.7 ns per
-/// sphere-step faster in the bench).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct HistoryColumns {
-    /// Mindlin tangential spring displacement of each contact, m.
-    pub shear_m: Vec<DVec3>,
-    /// EPSD rolling spring torque of each contact, N·m (empty for models without the spring).
-    pub roll_torque_nm: Vec<DVec3>,
-}
-
-impl HistoryColumns {
-    /// Contact `k`'s history (a zero rolling spring without its column).
-    pub fn get(&self, k: usize) -> ContactHistory {
-        ContactHistory {
-            shear_m: self.shear_m[k],
-            roll_torque_nm: self.roll_torque_nm.get(k).copied().unwrap_or_default(),
-        }
-    }
-
-    /// `n` contacts, new ones with zero springs (the rolling column too, where there is one).
-    pub fn resize(&mut self, n: usize) {
-        self.shear_m.resize(n, DVec3::ZERO);
-        if !self.roll_torque_nm.is_empty() {
-            self.roll_torque_nm.resize(n, DVec3::ZERO);
-        }
-    }
-
-    /// Gives the rolling spring a column (zero springs) when `spring`, and drops it otherwise: a model
-    /// switched to one with the spring starts it from zero, as a contact that has just begun.
-    pub fn keep_spring(&mut self, spring: bool) {
-        if !spring {
-            self.roll_torque_nm = Vec::new();
-        } else if self.roll_torque_nm.len() != self.shear_m.len() {
-            self.roll_torque_nm.resize(self.shear_m.len(), DVec3::ZERO);
-        }
-    }
-}
-
-/// A run of [`HistoryColumns`], borrowed for writing (the rolling column empty without the spring).
-#[derive(Debug)]
-pub struct HistoryRows<'a> {
-    /// Tangential spring displacements, m.
-    pub shear_m: &'a mut [DVec3],
-    /// EPSD rolling spring torques, N·m (empty for models without the spring).
-    pub roll_torque_nm: &'a mut [DVec3],
-}
-
-impl HistoryRows<'_> {
-    /// Sets contact `k`'s history (its rolling spring only where there is a column).
-    #[inline(always)]
-    pub fn set(&mut self, k: usize, h: ContactHistory) {
-        self.shear_m[k] = h.shear_m;
-        if let Some(r) = self.roll_torque_nm.get_mut(k) {
-            *r = h.roll_torque_nm;
-        }
-    }
-}
-
-/// A contact's history in the stages' number type.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct HistoryLanes<T = f64> {
-    /// Mindlin tangential spring displacement s, m.
-    pub shear_m: Vec3<T>,
-    /// EPSD rolling spring torque, N·m.
-    pub roll_torque_nm: Vec3<T>,
-}
-
-impl From<ContactHistory> for HistoryLanes<f64> {
-    #[inline(always)]
-    fn from(h: ContactHistory) -> Self {
-        Self {
-            shear_m: h.shear_m.into(),
-            roll_torque_nm: h.roll_torque_nm.into(),
-        }
-    }
-}
-
-impl From<HistoryLanes<f64>> for ContactHistory {
-    #[inline(always)]
-    fn from(h: HistoryLanes<f64>) -> Self {
-        Self {
-            shear_m: h.shear_m.into(),
-            roll_torque_nm: h.roll_torque_nm.into(),
-        }
-    }
-}
-
-impl HistoryLanes<Batch> {
-    /// Each lane's history, packed.
-    #[inline(always)]
-    pub fn gather(h: [ContactHistory; LANES]) -> Self {
-        Self {
-            shear_m: Vec3::gather(h.map(|c| c.shear_m)),
-            roll_torque_nm: Vec3::gather(h.map(|c| c.roll_torque_nm)),
-        }
-    }
-
-    /// Lane `l`'s history.
-    #[inline(always)]
-    pub fn lane(&self, l: usize) -> ContactHistory {
-        ContactHistory {
-            shear_m: self.shear_m.lane(l),
-            roll_torque_nm: self.roll_torque_nm.lane(l),
         }
     }
 }
@@ -605,171 +491,6 @@ impl Side<Batch> {
                 Vec3::zero()
             },
         }
-    }
-}
-
-/// True when two spheres, given as (x, y, z, R), overlap: |x_i − x_j| < R_i + R_j, and they are not at
-/// the same point (the one case without a normal). The batched kernel evaluates only such pairs.
-#[inline(always)]
-pub fn spheres_touch(i: [f64; 4], j: [f64; 4]) -> bool {
-    let d = [i[0] - j[0], i[1] - j[1], i[2] - j[2]];
-    let sum_r = i[3] + j[3];
-    let dist_sq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    (dist_sq < sum_r * sum_r) & (dist_sq != 0.0)
-}
-
-/// [`spheres_touch`] for [`LANES`] pairs at once, as bits: bit `l` is set when pair `l` touches. Each
-/// lane does the scalar test's IEEE operations in its order, so the bits are the scalar answers.
-#[inline(always)]
-pub fn spheres_touch_lanes(i: [&[f64; 4]; LANES], j: [&[f64; 4]; LANES]) -> u32 {
-    let [xi, yi, zi, ri] = lanes::columns_of(i);
-    let [xj, yj, zj, rj] = lanes::columns_of(j);
-    let (dx, dy, dz) = (xi - xj, yi - yj, zi - zj);
-    let sum_r = ri + rj;
-    let dist_sq = dx * dx + dy * dy + dz * dz;
-    let touch = dist_sq.cmp_lt(sum_r * sum_r) & dist_sq.cmp_ne(Batch::splat(0.0));
-    touch.move_mask() as u32
-}
-
-/// What a sphere pair's contacts need of its radii and masses, which never change:
-/// R* = R_i R_j/(R_i + R_j), m, and √m* with m* = m_i m_j/(m_i + m_j), kg (docs/physics.md §1.2; m* of the
-/// owning bodies' masses, §1.6).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PairConstants<T = f64> {
-    /// R*, m.
-    pub r_eff_m: T,
-    /// √m*, kg^½.
-    pub sqrt_m_eff: T,
-}
-
-impl<T: Real> PairConstants<T> {
-    /// R* and √m* of radii R_i, R_j (m) and body masses m_i, m_j (kg).
-    #[inline(always)]
-    pub fn of(radius_i_m: T, radius_j_m: T, mass_i_kg: T, mass_j_kg: T) -> Self {
-        Self {
-            r_eff_m: radius_i_m * radius_j_m / (radius_i_m + radius_j_m),
-            sqrt_m_eff: (mass_i_kg * mass_j_kg / (mass_i_kg + mass_j_kg)).sqrt(),
-        }
-    }
-}
-
-/// Geometry stage for two overlapping spheres (see [`spheres_touch`]):
-///
-/// d = x_i − x_j, δn = R_i + R_j − |d|, en = d/|d|, c = R − δn/2,
-/// v_tr = v_t − (c_i ω_i + c_j ω_j) × en, R* = R_i R_j/(R_i + R_j), m* = m_i m_j/(m_i + m_j)
-/// (docs/physics.md §1.1, §1.2).
-#[inline(always)]
-pub fn sphere_sphere<T: Real>(i: &Side<T>, j: &Side<T>) -> ContactScratch<T> {
-    let constants = PairConstants::of(i.radius_m, j.radius_m, i.body_mass_kg, j.body_mass_kg);
-    sphere_sphere_with(i, j, constants)
-}
-
-/// [`sphere_sphere`] with the pair's R* and √m* given, computed once per pair at each layout refresh
-/// (after each neighbour rebuild) by the same operations, so the same bits. On Zen 1 the two divisions
-/// and the square root per contact cost the pair phase about 4 % (short bench, one thread).
-#[inline(always)]
-pub fn sphere_sphere_with<T: Real>(
-    i: &Side<T>,
-    j: &Side<T>,
-    constants: PairConstants<T>,
-) -> ContactScratch<T> {
-    let d = i.pos - j.pos;
-    let sum_r = i.radius_m + j.radius_m;
-    let dist = d.length_squared().sqrt();
-    let en = d.scale(T::splat(1.0) / dist);
-    let delta_n = sum_r - dist;
-    let half = T::splat(0.5);
-    let lever_i = i.radius_m - half * delta_n;
-    let lever_j = j.radius_m - half * delta_n;
-    let v_rel = i.vel - j.vel;
-    let vn = v_rel.dot(en);
-    let vt = v_rel - en.scale(vn);
-    let vtr = vt - (i.omega.scale(lever_i) + j.omega.scale(lever_j)).cross(en);
-    let contact = i.pos - en.scale(lever_i);
-    let zero = T::splat(0.0);
-    ContactScratch {
-        en,
-        delta_n_m: delta_n,
-        r_eff_m: constants.r_eff_m,
-        sqrt_m_eff: constants.sqrt_m_eff,
-        vn_m_s: vn,
-        vtr_m_s: vtr,
-        lever_i_m: lever_i,
-        lever_j_m: lever_j,
-        radius_i_m: i.radius_m,
-        radius_j_m: j.radius_m,
-        mass_i_kg: i.body_mass_kg,
-        mass_j_kg: j.body_mass_kg,
-        omega_i: i.omega,
-        omega_j: j.omega,
-        omega_unit_i: i.omega_unit,
-        omega_unit_j: j.omega_unit,
-        com_to_contact_i: contact - i.body_com,
-        com_to_contact_j: contact - j.body_com,
-        is_wall: false,
-        sqrt_r_delta: zero,
-        damping_root: zero,
-        kn_n_m: zero,
-        fn_elastic_n: zero,
-        fn_total_n: zero,
-    }
-}
-
-/// The normal (from the wall point to the centre) and overlap of a sphere (centre `pos`, radius
-/// `radius_m`) against a wall surface point `closest`, or `None` when they do not touch or the centre
-/// is on the point (docs/physics.md §1.1).
-#[inline(always)]
-pub fn sphere_point_normal(pos: DVec3, radius_m: f64, closest: DVec3) -> Option<(DVec3, f64)> {
-    let d = pos - closest;
-    let dist_sq = d.length_squared();
-    if dist_sq >= radius_m * radius_m || dist_sq == 0.0 {
-        return None;
-    }
-    let dist = dist_sq.sqrt();
-    Some((d * (1.0 / dist), radius_m - dist))
-}
-
-/// Wall contact with a known normal and overlap: R* = R_i, m* = m_i, the wall's mass infinite
-/// (docs/physics.md §1.1). Generic over the number type, so a batch of wall contacts gives each lane the
-/// scalar contact's bits.
-#[inline(always)]
-pub fn sphere_wall_with_normal<T: Real>(
-    i: &Side<T>,
-    en: Vec3<T>,
-    delta_n: T,
-    wall_vel: Vec3<T>,
-) -> ContactScratch<T> {
-    let lever_i = i.radius_m - T::splat(0.5) * delta_n;
-    let v_rel = i.vel - wall_vel;
-    let vn = v_rel.dot(en);
-    let vt = v_rel - en.scale(vn);
-    let vtr = vt - i.omega.scale(lever_i).cross(en);
-    let zero = T::splat(0.0);
-    ContactScratch {
-        en,
-        delta_n_m: delta_n,
-        r_eff_m: i.radius_m,
-        sqrt_m_eff: i.body_mass_kg.sqrt(),
-        vn_m_s: vn,
-        vtr_m_s: vtr,
-        lever_i_m: lever_i,
-        lever_j_m: zero,
-        radius_i_m: i.radius_m,
-        radius_j_m: zero,
-        mass_i_kg: i.body_mass_kg,
-        mass_j_kg: T::splat(f64::INFINITY),
-        omega_i: i.omega,
-        omega_j: Vec3::zero(),
-        omega_unit_i: i.omega_unit,
-        omega_unit_j: Vec3::zero(),
-        com_to_contact_i: i.pos - en.scale(lever_i) - i.body_com,
-        com_to_contact_j: Vec3::zero(),
-        is_wall: true,
-        sqrt_r_delta: zero,
-        damping_root: zero,
-        kn_n_m: zero,
-        fn_elastic_n: zero,
-        fn_total_n: zero,
     }
 }
 

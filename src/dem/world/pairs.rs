@@ -106,6 +106,7 @@ impl World {
         let tally = self.pair_phases(team);
         self.last_pair_contacts = tally.contacts;
         self.worst_pair_overlap = tally.worst;
+        self.peak_pair_overlap = self.peak_pair_overlap.max(tally.worst.0);
         self.times.pairs += t1.elapsed();
     }
 

@@ -113,16 +113,16 @@ pub fn free_asymmetric_top() -> Vec<Check> {
             omega: DVec3::new(0.01, 2.0, 0.01),
             tag: 0,
         });
-        let l0 = world.bodies.ang_mom[0].length();
-        let e0 = world.bodies.rotational_energy(0);
+        let l0 = world.bodies().ang_mom[0].length();
+        let e0 = world.bodies().rotational_energy(0);
         let mut flips = 0;
-        let mut sign = (world.bodies.quat[0] * DVec3::Y)
-            .dot(world.bodies.ang_mom[0])
+        let mut sign = (world.bodies().quat[0] * DVec3::Y)
+            .dot(world.bodies().ang_mom[0])
             .signum();
         for _ in 0..100_000 {
             world.step();
-            let s = (world.bodies.quat[0] * DVec3::Y)
-                .dot(world.bodies.ang_mom[0])
+            let s = (world.bodies().quat[0] * DVec3::Y)
+                .dot(world.bodies().ang_mom[0])
                 .signum();
             if s != sign {
                 flips += 1;
@@ -134,14 +134,14 @@ pub fn free_asymmetric_top() -> Vec<Check> {
             format!("{label}: |L|"),
             "kg m^2/s",
             l0,
-            world.bodies.ang_mom[0].length(),
+            world.bodies().ang_mom[0].length(),
             1e-12,
         ));
         checks.push(Check::relative(
             format!("{label}: kinetic energy"),
             "J",
             e0,
-            world.bodies.rotational_energy(0),
+            world.bodies().rotational_energy(0),
             1e-6,
         ));
         // The intermediate axis is unstable: the body must flip, several times over 100 s.

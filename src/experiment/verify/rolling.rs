@@ -83,10 +83,10 @@ fn rolling_sphere(label: &str, model: ContactModel, arm_of: fn(f64, f64) -> f64)
     while world.time_s < t2 {
         world.step();
         if v1.is_nan() && world.time_s >= t1 {
-            v1 = world.bodies.vel[0].x;
+            v1 = world.bodies().vel[0].x;
         }
     }
-    let decel = (v1 - world.bodies.vel[0].x) / (world.time_s - t1);
+    let decel = (v1 - world.bodies().vel[0].x) / (world.time_s - t1);
     let expected = 5.0 / 7.0 * mu_r * g * arm_of(r, delta) / r;
     Check::relative(
         format!("{label}: deceleration"),
@@ -128,8 +128,8 @@ fn counter_rotating(label: &str, model: ContactModel, arm_of: fn(f64) -> f64) ->
         ..Default::default()
     };
     let mut world = World::new(table, config);
-    for (sign, b) in [(1.0, 0usize), (-1.0, 1)] {
-        world.add_body(&BodySpec {
+    for sign in [1.0, -1.0] {
+        let ball = world.add_body(&BodySpec {
             mass_properties: &mp,
             radii_m: &[r],
             density_kg_m3: coal().density_kg_m3,
@@ -140,17 +140,17 @@ fn counter_rotating(label: &str, model: ContactModel, arm_of: fn(f64) -> f64) ->
             omega: DVec3::new(sign * w0, 0.0, 0.0),
             tag: 0,
         });
-        world.bodies.applied_force[b] = DVec3::new(0.0, 0.0, -sign * force);
+        world.set_applied_force(ball, DVec3::new(0.0, 0.0, -sign * force));
     }
     let (t1, t2) = (0.005, 0.02);
     let mut w1 = f64::NAN;
     while world.time_s < t2 {
         world.step();
         if w1.is_nan() && world.time_s >= t1 {
-            w1 = world.bodies.omega[0].x;
+            w1 = world.bodies().omega[0].x;
         }
     }
-    let decel = (w1 - world.bodies.omega[0].x) / (world.time_s - t1);
+    let decel = (w1 - world.bodies().omega[0].x) / (world.time_s - t1);
     let expected = mu_r * force * arm_of(r) / (0.4 * mass * r * r);
     Check::relative(
         format!("{label}: angular deceleration"),

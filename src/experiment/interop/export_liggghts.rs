@@ -26,10 +26,10 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::column::ColumnBody;
-use super::preset::{LoadedPreset, TemplateFile};
-use super::preset_fields::RollingChoice;
 use crate::dem::timestep::rayleigh_time_step_s;
+use crate::experiment::formats::column::ColumnBody;
+use crate::experiment::preset::fields::RollingChoice;
+use crate::experiment::preset::{LoadedPreset, TemplateFile};
 use crate::fsutil::atomic_write;
 
 /// Errors exporting a deck.
@@ -137,7 +137,7 @@ fn square_stl(name: &str, side_m: f64, z_m: f64) -> String {
 }
 
 /// The files of a deck: name and content; with `column`, the deck starts from that filled column instead
-/// of filling (the split experiment, `column.rs`).
+/// of filling (the split experiment, `formats/column.rs`).
 pub fn deck(
     preset: &LoadedPreset,
     seed: u64,
@@ -244,7 +244,7 @@ pub fn deck(
 # numbers.
 # The rolling friction passes unchanged into LIGGGHTS' cdt, which uses the relative angular velocity,
 # the elastic normal force and R*; the preset's CDT lever arm is "{lever_arm}" (see Repose's
-# src/experiment/export_liggghts.rs for what differs). The phases follow Repose's rules; what cannot be
+# src/experiment/interop/export_liggghts.rs for what differs). The phases follow Repose's rules; what cannot be
 # made equal (Monte Carlo clump mass properties, the faceted cylinder's edges, five size bins, an infinite
 # floor) is in Repose's docs/physics.md section 6.3.
 variable seed index {insert_seed}

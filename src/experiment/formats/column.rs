@@ -13,9 +13,9 @@ use std::path::Path;
 
 use glam::{DMat3, DQuat, DVec3};
 
-use super::particle_file::{ParticleFileError, read_dump_atoms};
-use super::preset::{LoadedPreset, TemplateFile};
 use crate::dem::{ClumpTemplate, MassProperties, World};
+use crate::experiment::formats::particle_file::{ParticleFileError, read_dump_atoms};
+use crate::experiment::preset::{LoadedPreset, TemplateFile};
 use crate::fsutil::atomic_write;
 
 /// Errors reading or writing a column.
@@ -212,7 +212,7 @@ fn best_rotation(from: &[DVec3], to: &[DVec3]) -> DQuat {
 pub fn write_column(path: &Path, world: &World, time_s: f64) -> Result<(), ColumnError> {
     let mut rows = Vec::new();
     let mut id = 0u64;
-    let b = &world.bodies;
+    let b = &world.bodies();
     for body in world.body_ids() {
         let k = world.body_index(body);
         if !b.active[k] {
@@ -222,10 +222,13 @@ pub fn write_column(path: &Path, world: &World, time_s: f64) -> Result<(), Colum
         for s in first..first + b.sphere_count[k] as usize {
             id += 1;
             // From the body's pose, so the sphere is where the body is now, whatever the engine cached.
-            let p = b.pos[k] + b.quat[k] * world.spheres.offset[s];
+            let p = b.pos[k] + b.quat[k] * world.spheres().offset[s];
             rows.push(format!(
                 "{id} 1 {:.12e} {:.12e} {:.12e} {:.12e}",
-                p.x, p.y, p.z, world.spheres.radius_m[s]
+                p.x,
+                p.y,
+                p.z,
+                world.spheres().radius_m[s]
             ));
         }
     }

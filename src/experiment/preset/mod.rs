@@ -4,6 +4,9 @@
 //! `[factory]`, `[stop]`, `[imaging]` and `[contact]` and some keys have documented defaults. Unknown keys,
 //! malformed TOML and out-of-range values are refused with the file, the key, the value and the allowed range.
 
+pub mod fields;
+pub mod text;
+
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -11,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::dem::contact::{CdtOptions, ContactModel, EpsdOptions, LeverArm, RollingModel};
 use crate::dem::world::RollingLimiter;
 use crate::dem::{ClumpTemplate, Interaction, Material, TemplateSphere};
-use crate::experiment::preset_fields::{ContactVariant, FIELDS, LeverArmChoice, RollingChoice};
+use crate::experiment::preset::fields::{ContactVariant, FIELDS, LeverArmChoice, RollingChoice};
 use crate::imaging::FitBand;
 
 /// A refusal of a preset, a template or an override.
@@ -518,7 +521,7 @@ pub struct TemplateFile {
 /// The templates compiled into the binary, usable from any folder.
 const BUILT_IN_TEMPLATES: &[(&str, &str)] = &[(
     "coal-10-ball",
-    include_str!("../../assets/templates/coal-10-ball.toml"),
+    include_str!("../../../assets/templates/coal-10-ball.toml"),
 )];
 
 impl TemplateFile {

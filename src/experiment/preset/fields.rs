@@ -375,7 +375,7 @@ mod tests {
     use super::*;
     use crate::dem::{Interaction, Material};
 
-    const PAPER: &str = include_str!("../../presets/paper-anthracite.toml");
+    const PAPER: &str = include_str!("../../../presets/paper-anthracite.toml");
 
     fn paper() -> Preset {
         Preset::parse(PAPER, "paper-anthracite.toml", &[]).unwrap()

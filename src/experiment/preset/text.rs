@@ -2,7 +2,7 @@
 //! place, so the user's comments, order, blank lines and number spellings stay (a preset file is the
 //! user's document, not a serialisation); a value the text did not hold (a default) is added to its table.
 
-use super::preset::{Preset, PresetError};
+use crate::experiment::preset::{Preset, PresetError};
 
 /// `text` with the values of `preset` wherever they differ from what `text` holds (defaults included).
 pub fn with_values_of(text: &str, preset: &Preset) -> Result<String, PresetError> {
