@@ -1,23 +1,25 @@
 //! The simulated world and its step pipeline.
 //!
-//! One step (velocity Verlet), each phase run by the world's thread team (see `team.rs`) on shares fixed
-//! within the step (between steps the balance moves them towards equal busy times, `balance.rs`):
-//! 1. the walls' prescribed motion; per body: half kick of v and L, drift of x, rotation of q, sphere
-//!    elements placed;
-//! 2. removal below the kill plane; a neighbour-list rebuild when walls were added or moved more than
-//!    skin/2;
-//! 3. per slot (spatial order): the sphere states gathered into one compact array and the rebuild
+//! One step (velocity Verlet), in the seven steps ARCHITECTURE.md numbers; the parallel ones run by the
+//! world's thread team (see `team.rs`) on shares fixed within the step (between steps the balance moves
+//! them towards equal busy times, `balance.rs`):
+//! 1. a layout refresh when the lists are stale (the neighbour rebuild when walls were added or moved
+//!    more than skin/2, renumbering, the per-slot arrays);
+//! 2. the walls' prescribed motion;
+//! 3. the body phase, per body: half kick of v and L, drift of x, rotation of q, sphere elements placed;
+//! 4. removal below the kill plane;
+//! 5. the gather, per slot (spatial order): the sphere states into one compact array and the rebuild
 //!    check (a sphere moved more than skin/2); then per share, the sphere–wall contacts of its wall
 //!    candidates, four at a time, which start the slots' loads (`wall_stage.rs`);
-//! 4. sphere–sphere contacts block by block, even blocks before their odd neighbours (neighbor.rs), in
+//! 6. sphere–sphere contacts block by block, even blocks before their odd neighbours (neighbor.rs), in
 //!    one team job over fixed block shares, an odd block at a share boundary waiting for its even
 //!    neighbour in the other share; each contact added to both slots' loads;
-//! 5. per body: loads summed over its spheres in sphere order (rolling torques given as sizes times the
+//! 7. per body: loads summed over its spheres in sphere order (rolling torques given as sizes times the
 //!    body's ω̂), gravity, the optional rolling limiter, the second half kick.
 //!
-//! A world of lone spheres kept in slot order runs 1 and 3 as one pass over the slots
+//! A world of lone spheres kept in slot order runs 3 and 5 as one pass over the slots
 //! ([`World::integrate_and_gather`]), and rebuilds after it when the pass found a sphere past the skin.
-//! Within [`World::run_steps`] the first pass of a step (1, or 1 and 3) also runs the last step's 5,
+//! Within [`World::run_steps`] the first pass of a step (3, or 3 and 5) also runs the last step's 7,
 //! which then takes no pass of its own (`body_load.rs` holds what the copies of 5 share, so they give
 //! the same bits).
 //!
@@ -25,9 +27,8 @@
 //! result is bit-identical with any number of threads.
 //!
 //! This file holds the state and the step's order; each phase lives in a file of its own:
-//! `layout.rs` (re-laying storage, the neighbour rebuild, the per-slot arrays), `shares.rs` (the team's
-//! work shares), `body_phase.rs` (1 and 5), `gather.rs` (3), `fused_pass.rs` (1 and 3 for lone
-//! spheres), `pairs.rs` (4).
+//! `layout.rs` (1 and 4), `shares.rs` (the team's work shares), `body_phase.rs` (3 and 7), `gather.rs`
+//! (5), `fused_pass.rs` (3 and 5 for lone spheres), `pairs.rs` (6).
 
 mod body_phase;
 mod fused_pass;
