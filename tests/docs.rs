@@ -12,7 +12,8 @@ const END: &str = "<!-- /preset-fields -->";
 
 /// Every numeric key with its symbol, unit, allowed values and help, in the app's section order.
 fn table() -> String {
-    let mut out = String::from("| key | symbol | unit | allowed | what it is |\n|---|---|---|---|---|\n");
+    let mut out =
+        String::from("| key | symbol | unit | allowed | what it is |\n|---|---|---|---|---|\n");
     for section in Section::ALL {
         for f in FIELDS.iter().filter(|f| f.section == section) {
             let cell = |s: &str| s.replace('|', "\\|");
@@ -33,8 +34,12 @@ fn table() -> String {
 fn the_interfaces_preset_table_is_the_field_table() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/interfaces.md");
     let text = std::fs::read_to_string(&path).unwrap();
-    let start = text.find(START).expect("docs/interfaces.md has the generated table's start marker");
-    let end = text.find(END).expect("docs/interfaces.md has the generated table's end marker");
+    let start = text
+        .find(START)
+        .expect("docs/interfaces.md has the generated table's start marker");
+    let end = text
+        .find(END)
+        .expect("docs/interfaces.md has the generated table's end marker");
     let body = &text[start + START.len()..end];
     let wanted = format!("\n{}", table());
     if std::env::var_os("REPOSE_WRITE_DOCS").is_some() {

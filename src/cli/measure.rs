@@ -128,20 +128,7 @@ fn measure_recording(a: &MeasureArgs) -> anyhow::Result<i32> {
     imaging.band = a.band(imaging.band)?;
     imaging.pixel_m = a.pixel_m.unwrap_or(imaging.pixel_m);
     imaging.azimuths = a.azimuths.unwrap_or(imaging.azimuths);
-    if !(imaging.pixel_m > 0.0 && imaging.pixel_m <= 0.01) {
-        return Err(BadInput(format!(
-            "--pixel-m = {} (allowed: 0 < p <= 0.01)",
-            imaging.pixel_m
-        ))
-        .into());
-    }
-    if !(1..=90).contains(&imaging.azimuths) {
-        return Err(BadInput(format!(
-            "--azimuths = {} (allowed: 1..=90)",
-            imaging.azimuths
-        ))
-        .into());
-    }
+    imaging.check().map_err(flag_words)?;
     let n = rec.frames.len();
     let index = a.frame.unwrap_or(n.saturating_sub(1));
     let frame = rec.frames.get(index).ok_or_else(|| {
@@ -285,22 +272,11 @@ fn measure_particles(a: &MeasureArgs, kind: ParticleKind) -> anyhow::Result<i32>
     if !(size_max > 0.0 && size_max.is_finite()) {
         return Err(BadInput(format!("--size-max-m = {size_max} (allowed: > 0)")).into());
     }
-    let imaging = HeapImaging {
-        pixel_m: a.pixel_m.unwrap_or(0.0005),
-        half_width_m: 0.5 * a.plate_size_m,
-        band: a.band(FitBand {
-            floor: 1.2 * size_max,
-            ..FitBand::default()
-        })?,
-        azimuths: a.azimuths.unwrap_or(8),
-    };
-    if !(imaging.pixel_m > 0.0 && imaging.pixel_m <= 0.01 && (1..=90).contains(&imaging.azimuths)) {
-        return Err(BadInput(format!(
-            "--pixel-m = {} (allowed: 0 < p <= 0.01) / --azimuths = {} (allowed: 1..=90)",
-            imaging.pixel_m, imaging.azimuths
-        ))
-        .into());
-    }
+    let mut imaging = HeapImaging::default_for(a.plate_size_m, size_max);
+    imaging.band = a.band(imaging.band)?;
+    imaging.pixel_m = a.pixel_m.unwrap_or(imaging.pixel_m);
+    imaging.azimuths = a.azimuths.unwrap_or(imaging.azimuths);
+    imaging.check().map_err(flag_words)?;
     let heap = measure_heap(&spheres, &imaging).map_err(|e| BadInput(format!("{name}: {e}")))?;
     let paper = heap.paper_views();
     if let Some(path) = &a.overlay {
@@ -411,4 +387,15 @@ pub fn run(a: MeasureArgs) -> anyhow::Result<i32> {
         );
     }
     Ok(0)
+}
+
+/// An imaging limit in the words of this subcommand's flags.
+fn flag_words(e: repose::experiment::heap::ImagingLimit) -> anyhow::Error {
+    use repose::experiment::heap::{ImagingLimit, MAX_AZIMUTHS, MAX_PIXEL_M};
+    BadInput(match e {
+        ImagingLimit::Pixel(v) => format!("--pixel-m = {v} (allowed: 0 < p <= {MAX_PIXEL_M})"),
+        ImagingLimit::Azimuths(n) => format!("--azimuths = {n} (allowed: 1..={MAX_AZIMUTHS})"),
+        ImagingLimit::Band(m) => m,
+    })
+    .into()
 }

@@ -37,6 +37,43 @@ pub struct FlankRecord {
     pub r2: f64,
 }
 
+/// The default silhouette pixel, m: 0.5 mm, a fiftieth of the paper's 24–26 mm lumps.
+pub const DEFAULT_PIXEL_M: f64 = 0.0005;
+/// The largest silhouette pixel any heap is imaged with, m (a preset asks for more: at most a quarter
+/// of its smallest lump, `imaging.pixel_m`).
+pub const MAX_PIXEL_M: f64 = 0.01;
+/// The default number of azimuths (views over 180°).
+pub const DEFAULT_AZIMUTHS: usize = 8;
+/// The most azimuths a heap is imaged from (2° apart).
+pub const MAX_AZIMUTHS: usize = 90;
+
+/// Imaging settings out of their limits ([`HeapImaging::check`]); each shell words the setting its own
+/// way (a flag, a preset key, a recording's header).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ImagingLimit {
+    /// The pixel size, m.
+    #[error("pixel size {0} m is out of range (allowed: 0 < pixel <= {MAX_PIXEL_M} m)")]
+    Pixel(f64),
+    /// The number of azimuths.
+    #[error("{0} azimuths is out of range (allowed: 1..={MAX_AZIMUTHS})")]
+    Azimuths(usize),
+    /// The fit band, in words.
+    #[error("{0}")]
+    Band(String),
+}
+
+impl ImagingLimit {
+    /// Whether a pixel size is allowed, m.
+    pub fn pixel_allowed(pixel_m: f64) -> bool {
+        pixel_m > 0.0 && pixel_m <= MAX_PIXEL_M
+    }
+
+    /// Whether a number of azimuths is allowed.
+    pub fn azimuths_allowed(azimuths: usize) -> bool {
+        (1..=MAX_AZIMUTHS).contains(&azimuths)
+    }
+}
+
 /// How a simulated heap is imaged: pixel size, extent, band rule and number of azimuths.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HeapImaging {
@@ -51,6 +88,23 @@ pub struct HeapImaging {
 }
 
 impl HeapImaging {
+    /// The default imaging of spheres on a plate of side `plate_size_m` whose largest lump is
+    /// `size_max_m`: the default pixel and azimuths, the default band above the lumps.
+    pub fn default_for(plate_size_m: f64, size_max_m: f64) -> Self {
+        Self {
+            pixel_m: DEFAULT_PIXEL_M,
+            half_width_m: 0.5 * plate_size_m,
+            band: FitBand::above_lumps(size_max_m),
+            azimuths: DEFAULT_AZIMUTHS,
+        }
+    }
+
+    /// The one check of imaging settings, wherever they come from: a pixel in 0 < p <= 0.01 m, 1 to 90
+    /// azimuths, a valid band.
+    pub fn check(&self) -> Result<(), ImagingLimit> {
+        check_limits(self.pixel_m, self.azimuths, &self.band)
+    }
+
     /// The imaging a preset asks for.
     pub fn of_preset(preset: &Preset) -> Self {
         Self {
@@ -70,6 +124,17 @@ impl HeapImaging {
             azimuths: header.imaging.azimuths as usize,
         }
     }
+}
+
+/// [`HeapImaging::check`] of the settings alone (a recording's header holds no extent).
+pub fn check_limits(pixel_m: f64, azimuths: usize, band: &FitBand) -> Result<(), ImagingLimit> {
+    if !ImagingLimit::pixel_allowed(pixel_m) {
+        return Err(ImagingLimit::Pixel(pixel_m));
+    }
+    if !ImagingLimit::azimuths_allowed(azimuths) {
+        return Err(ImagingLimit::Azimuths(azimuths));
+    }
+    band.check().map_err(ImagingLimit::Band)
 }
 
 /// Every view of one heap: the azimuths first, then the paper's views where the azimuths miss them.

@@ -23,17 +23,33 @@ pub struct FitBand {
 }
 
 impl Default for FitBand {
-    /// 0.1 H to 0.85 H, no floor.
     fn default() -> Self {
-        Self {
-            low_fraction: 0.1,
-            floor: 0.0,
-            high_fraction: 0.85,
-        }
+        Self::DEFAULT
     }
 }
 
+/// The floor of the lump rule in sizes of the largest lump: a band starting 1.2 × size_max above the
+/// plate leaves out single lumps lying on it.
+pub const LUMP_FLOOR_SIZES: f64 = 1.2;
+
 impl FitBand {
+    /// 0.1 H to 0.85 H, no floor: the default of every band (a preset's `[imaging]`, a photograph, a
+    /// particle file, a version 1 recording).
+    pub const DEFAULT: FitBand = FitBand {
+        low_fraction: 0.1,
+        floor: 0.0,
+        high_fraction: 0.85,
+    };
+
+    /// The default fractions with the lump rule's floor, [`LUMP_FLOOR_SIZES`] × `size_max` (the
+    /// largest lump's size, in the frame's length unit).
+    pub fn above_lumps(size_max: f64) -> Self {
+        Self {
+            floor: LUMP_FLOOR_SIZES * size_max,
+            ..Self::default()
+        }
+    }
+
     /// The band of a heap of height `height`.
     pub fn band(&self, height: f64) -> Band {
         let by_fraction = self.low_fraction * height;

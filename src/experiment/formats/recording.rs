@@ -23,6 +23,7 @@ use std::path::{Path, PathBuf};
 use glam::{DVec3, Quat, Vec3};
 
 use crate::dem::World;
+use crate::experiment::heap::{DEFAULT_AZIMUTHS, DEFAULT_PIXEL_M, check_limits};
 use crate::fsutil::temp_path;
 use crate::imaging::FitBand;
 
@@ -124,13 +125,9 @@ impl Header {
     /// The imaging assumed for a version 1 recording, which did not store it: the default pixel, the plain
     /// 0.1 H – 0.85 H band (no floor) and 8 azimuths.
     pub const V1_IMAGING: RecordedImaging = RecordedImaging {
-        pixel_m: 0.0005,
-        band: FitBand {
-            low_fraction: 0.1,
-            floor: 0.0,
-            high_fraction: 0.85,
-        },
-        azimuths: 8,
+        pixel_m: DEFAULT_PIXEL_M,
+        band: FitBand::DEFAULT,
+        azimuths: DEFAULT_AZIMUTHS as u32,
     };
 }
 
@@ -407,16 +404,8 @@ impl Recording {
                 },
                 azimuths: c.u32()?,
             };
-            imaging
-                .band
-                .check()
-                .map_err(|m| invalid(format!("imaging settings: {m}")))?;
-            if !(pixel_m > 0.0 && pixel_m <= 0.01 && (1..=90).contains(&imaging.azimuths)) {
-                return Err(invalid(format!(
-                    "imaging settings: pixel {pixel_m} m (allowed: 0 < p <= 0.01), {} azimuths (allowed: 1..=90)",
-                    imaging.azimuths
-                )));
-            }
+            check_limits(pixel_m, imaging.azimuths as usize, &imaging.band)
+                .map_err(|e| invalid(format!("imaging settings: {e}")))?;
             imaging
         };
         let header = Header {

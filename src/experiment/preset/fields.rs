@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::experiment::heap::ImagingLimit;
 use crate::experiment::preset::Preset;
 
 /// The heading a field is shown under.
@@ -264,8 +265,8 @@ pub static FIELDS: &[Field] = &[
         "… and at most this long", ">= stop.post_min_s",
         |p| p.stop.post_max_s, |p, v| v >= p.stop.post_min_s),
     field!(Real, Imaging, "imaging.pixel_m", "pixel", "m",
-        "pixel size of the silhouettes", "> 0 and <= particles.size_min_m / 4",
-        |p| p.imaging.pixel_m, |p, v| v > 0.0 && v <= 0.25 * p.particles.size_min_m),
+        "pixel size of the silhouettes", "> 0, <= 0.01 and <= particles.size_min_m / 4",
+        |p| p.imaging.pixel_m, |p, v| ImagingLimit::pixel_allowed(v) && v <= 0.25 * p.particles.size_min_m),
     field!(Real, Imaging, "imaging.band_low_fraction", "band_low", "–",
         "the fit band starts at this fraction of the heap height (or band_low_m, the higher)",
         "0 <= f < imaging.band_high_fraction",
@@ -279,7 +280,7 @@ pub static FIELDS: &[Field] = &[
         |p| p.imaging.band_high_fraction, |_p, v| v <= 1.0),
     field!(Whole, Imaging, "imaging.azimuths", "azimuths", "–",
         "views of the heap over 180°, two flanks each; the angle is the mean of all", "1..=90 views",
-        |p| p.imaging.azimuths, |_p, v| (1.0..=90.0).contains(&v)),
+        |p| p.imaging.azimuths, |_p, v| v.fract() == 0.0 && ImagingLimit::azimuths_allowed(v as usize)),
 ];
 
 /// A word choice of the preset: its TOML names and, for the app, a list of them.

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::dem::contact::{CdtOptions, ContactModel, EpsdOptions, LeverArm, RollingModel};
 use crate::dem::world::RollingLimiter;
 use crate::dem::{ClumpTemplate, Interaction, Material, TemplateSphere};
+use crate::experiment::heap::{DEFAULT_AZIMUTHS, DEFAULT_PIXEL_M};
 use crate::experiment::preset::fields::{ContactVariant, FIELDS, LeverArmChoice, RollingChoice};
 use crate::imaging::FitBand;
 
@@ -271,11 +272,11 @@ pub struct Imaging {
 impl Default for Imaging {
     fn default() -> Self {
         Self {
-            pixel_m: 0.0005,
-            band_low_fraction: 0.1,
+            pixel_m: DEFAULT_PIXEL_M,
+            band_low_fraction: FitBand::DEFAULT.low_fraction,
             band_low_m: 0.0,
-            band_high_fraction: 0.85,
-            azimuths: 8,
+            band_high_fraction: FitBand::DEFAULT.high_fraction,
+            azimuths: DEFAULT_AZIMUTHS,
         }
     }
 }
@@ -448,12 +449,13 @@ impl Preset {
     /// The fit-band rule of `[imaging]`, m: a `band_low_m` of 0 means a floor of 1.2 × size_max_m, which
     /// leaves out single lumps lying on the plate.
     pub fn fit_band(&self) -> FitBand {
+        let lumps = FitBand::above_lumps(self.particles.size_max_m);
         FitBand {
             low_fraction: self.imaging.band_low_fraction,
             floor: if self.imaging.band_low_m > 0.0 {
                 self.imaging.band_low_m
             } else {
-                1.2 * self.particles.size_max_m
+                lumps.floor
             },
             high_fraction: self.imaging.band_high_fraction,
         }
