@@ -523,7 +523,7 @@ fn validate_replicates_redraw_only_on_their_events_and_cancel() {
         &mut h,
         Duration::from_secs(20),
         "the replicates did not stop",
-        |a| a.validate.simulated.len() < 3 && !a.validate.running(),
+        |a| a.validate.runs.len() < 3 && !a.validate.running(),
         |_| {},
     );
 }

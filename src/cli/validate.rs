@@ -2,14 +2,13 @@
 
 use std::path::PathBuf;
 
-use clap::Args;
-use serde::Serialize;
-
 use super::{BadInput, print_json, thread_count};
-use repose::doe::friction::{Spread, spread};
-use repose::doe::noise::{NoiseBudget, noise_budget};
+use clap::Args;
 use repose::experiment::preset::Preset;
-use repose::experiment::replicates::{ReplicateEvent, ReplicateRun, run_replicates};
+use repose::experiment::replicates::ReplicateEvent;
+use repose::experiment::validation::{
+    MAX_REPLICATES, ValidationProblem, ValidationRequest, validate,
+};
 
 /// Flags of `repose validate`.
 #[derive(Debug, Args)]
@@ -41,67 +40,21 @@ pub struct ValidateArgs {
     json: bool,
 }
 
-#[derive(Serialize)]
-struct Side {
-    angles_deg: Vec<f64>,
-    mean: f64,
-    /// Population SD (as the paper reports).
-    std: f64,
-    std_sample: f64,
-}
-
-#[derive(Serialize)]
-struct ValidateResult {
-    simulated: Side,
-    /// The paper's four-flank angles of the same heaps.
-    simulated_paper_views: Side,
-    measured: Side,
-    relative_error: f64,
-    seeds: Vec<u64>,
-    runs: Vec<ReplicateRun>,
-    /// Between- and within-heap scatter (two replicates or more).
-    noise: Option<NoiseBudget>,
-}
-
-fn side(angles: Vec<f64>, s: Spread) -> Side {
-    Side {
-        angles_deg: angles,
-        mean: s.mean,
-        std: s.std_population,
-        std_sample: s.std,
-    }
-}
-
 /// Runs the subcommand.
 pub fn run(a: ValidateArgs) -> anyhow::Result<i32> {
-    if a.replicates == 0 || a.replicates > 1000 {
-        return Err(BadInput(format!(
-            "--replicates = {} is out of range (allowed: 1..=1000)",
-            a.replicates
-        ))
-        .into());
-    }
     if a.jobs == 0 || a.jobs > 64 {
         return Err(BadInput(format!("--jobs = {} (allowed: 1..=64)", a.jobs)).into());
     }
-    if !(a.half_width_deg > 0.0 && a.half_width_deg.is_finite()) {
-        return Err(BadInput(format!(
-            "--half-width-deg = {} (allowed: > 0)",
-            a.half_width_deg
-        ))
-        .into());
-    }
-    let measured = spread(&a.measured).map_err(|e| BadInput(format!("--measured: {e}")))?;
-    if let Some(m) = a.measured.iter().find(|m| !(**m > 0.0 && **m < 90.0)) {
-        return Err(BadInput(format!(
-            "--measured: {m} is out of range (allowed: 0 < angle < 90)"
-        ))
-        .into());
-    }
+    let request = ValidationRequest {
+        measured_deg: a.measured.clone(),
+        replicates: a.replicates,
+        half_width_deg: a.half_width_deg,
+    };
+    request.check().map_err(flag_words)?;
     let base = Preset::load(&a.preset, &a.sets).map_err(|e| BadInput(e.to_string()))?;
     let threads = thread_count(a.threads)?;
     let per_job = (threads / a.jobs).max(1);
-    let runs = run_replicates(&base, a.replicates, a.jobs, per_job, None, &|e| {
+    let result = validate(&base, &request, (a.jobs, per_job), None, &|e| {
         if let ReplicateEvent::Finished(r) = e {
             eprintln!(
                 "replicate {}: {:.2}° (flank SD {:.2}°)",
@@ -109,27 +62,6 @@ pub fn run(a: ValidateArgs) -> anyhow::Result<i32> {
             );
         }
     })?;
-    let angles: Vec<f64> = runs.iter().map(|r| r.angle_deg).collect();
-    let paper: Vec<f64> = runs
-        .iter()
-        .map(|r| r.paper_flanks_deg.iter().sum::<f64>() / r.paper_flanks_deg.len().max(1) as f64)
-        .collect();
-    let sim = spread(&angles)?;
-    let noise = if runs.len() >= 2 {
-        let samples: Vec<_> = runs.iter().map(ReplicateRun::sample).collect();
-        Some(noise_budget(&samples, a.half_width_deg)?)
-    } else {
-        None
-    };
-    let result = ValidateResult {
-        relative_error: (sim.mean - measured.mean).abs() / measured.mean,
-        simulated: side(angles, sim),
-        simulated_paper_views: side(paper.clone(), spread(&paper)?),
-        measured: side(a.measured.clone(), measured),
-        seeds: runs.iter().map(|r| r.seed).collect(),
-        runs,
-        noise,
-    };
     if a.json {
         print_json(&result)?;
     } else {
@@ -165,4 +97,20 @@ pub fn run(a: ValidateArgs) -> anyhow::Result<i32> {
         }
     }
     Ok(0)
+}
+
+/// A request's problem in the words of this subcommand's flags.
+fn flag_words(p: ValidationProblem) -> anyhow::Error {
+    BadInput(match p {
+        ValidationProblem::NoMeasured => "--measured: at least one angle is needed".into(),
+        ValidationProblem::NotANumber(s) => format!("--measured: {s:?} is not a number"),
+        ValidationProblem::MeasuredOutOfRange(m) => {
+            format!("--measured: {m} is out of range (allowed: 0 < angle < 90)")
+        }
+        ValidationProblem::Replicates(n) => {
+            format!("--replicates = {n} is out of range (allowed: 1..={MAX_REPLICATES})")
+        }
+        ValidationProblem::HalfWidth(h) => format!("--half-width-deg = {h} (allowed: > 0)"),
+    })
+    .into()
 }

@@ -18,5 +18,6 @@ pub mod preset;
 pub mod replicates;
 pub mod run;
 pub mod tilt;
+pub mod validation;
 pub mod verify;
 mod workers;

@@ -8,16 +8,22 @@ use super::plot_export::{self, ExportMessage};
 
 use super::app::AppState;
 use super::jobs::Job;
-use crate::doe::friction::spread;
 use crate::experiment::preset::LoadedPreset;
-use crate::experiment::replicates::{ReplicateEvent, run_replicates};
+use crate::experiment::replicates::{ReplicateEvent, ReplicateRun};
+use crate::experiment::validation::{
+    ValidationReport, ValidationRequest, parse_angles, report, validate,
+};
+
+/// The noise budget's target half-width the view reports against, degrees (`repose validate`'s
+/// default).
+const HALF_WIDTH_DEG: f64 = 0.5;
 
 /// State of the view.
 #[derive(Default)]
 pub struct ValidateView {
-    job: Option<Job<Result<f64, String>>>,
-    /// Simulated replicate angles.
-    pub simulated: Vec<f64>,
+    job: Option<Job<Result<ReplicateRun, String>>>,
+    /// The finished replicates.
+    pub runs: Vec<ReplicateRun>,
     /// The last failure.
     pub error: Option<String>,
     /// What the last plot export did.
@@ -30,7 +36,7 @@ impl ValidateView {
         if let Some(job) = &self.job {
             for r in job.drain() {
                 match r {
-                    Ok(a) => self.simulated.push(a),
+                    Ok(r) => self.runs.push(r),
                     Err(e) => self.error = Some(e),
                 }
             }
@@ -78,57 +84,59 @@ impl ValidateView {
                 job.cancel();
             }
             if let Some(loaded) = start {
-                self.simulated.clear();
+                self.runs.clear();
                 self.error = None;
-                let loaded = loaded.clone();
-                let n = state.replicates;
-                self.job = Some(Job::spawn("repose-validate", ctx, move |jc| {
-                    let outcome = run_replicates(&loaded, n, 1, 1, Some(&jc.cancel), &|e| {
-                        if let ReplicateEvent::Finished(r) = e {
-                            jc.send(Ok(r.angle_deg));
-                        }
+                let request =
+                    parse_angles(&state.measured_angles).map(|measured_deg| ValidationRequest {
+                        measured_deg,
+                        replicates: state.replicates,
+                        half_width_deg: HALF_WIDTH_DEG,
                     });
-                    if let Err(e) = outcome {
-                        jc.send(Err(e.to_string()));
+                // The same check as `repose validate`: nothing runs that the view shows as invalid.
+                match request.and_then(|r| r.check().map(|()| r)) {
+                    Err(e) => self.error = Some(format!("not run: {e}")),
+                    Ok(request) => {
+                        let loaded = loaded.clone();
+                        self.job = Some(Job::spawn("repose-validate", ctx, move |jc| {
+                            let events = |e: ReplicateEvent| {
+                                if let ReplicateEvent::Finished(r) = e {
+                                    jc.send(Ok(r.clone()));
+                                }
+                            };
+                            if let Err(e) =
+                                validate(&loaded, &request, (1, 1), Some(&jc.cancel), &events)
+                            {
+                                jc.send(Err(e.to_string()));
+                            }
+                        }));
                     }
-                }));
+                }
             }
             // Text, not a spinner: a spinner redraws the app every frame while the lifts run.
             if running {
-                ui.label(format!(
-                    "{} of {} done",
-                    self.simulated.len(),
-                    state.replicates
-                ));
+                ui.label(format!("{} of {} done", self.runs.len(), state.replicates));
             }
         });
         if let Some(e) = &self.error {
             ui.colored_label(ui.visuals().error_fg_color, e);
         }
-        let measured: Vec<f64> = state
-            .measured_angles
-            .split(',')
-            .filter_map(|s| s.trim().parse().ok())
-            .collect();
-        let (m, s) = (spread(&measured).ok(), spread(&self.simulated).ok());
-        if let Some(m) = &m {
-            ui.label(format!(
-                "measured {:.2} ± {:.2}° (population SD, as the paper)",
-                m.mean, m.std_population
-            ));
+        // The typed angles are all numbers or the view says which is not (none is left out).
+        let measured = match parse_angles(&state.measured_angles) {
+            Ok(m) => m,
+            Err(e) => {
+                ui.colored_label(ui.visuals().error_fg_color, e.to_string());
+                Vec::new()
+            }
+        };
+        let simulated: Vec<f64> = self.runs.iter().map(|r| r.angle_deg).collect();
+        let shown_report = (!measured.is_empty() && !self.runs.is_empty())
+            .then(|| report(&measured, self.runs.clone(), HALF_WIDTH_DEG).ok())
+            .flatten();
+        if let Some(r) = &shown_report {
+            report_lines(ui, r);
         }
-        if let Some(s) = &s {
-            ui.label(format!(
-                "simulated {:.2} ± {:.2}°",
-                s.mean, s.std_population
-            ));
-        }
-        if let (Some(m), Some(s)) = (&m, &s) {
-            ui.heading(format!(
-                "relative error {:.2} %",
-                100.0 * (s.mean - m.mean).abs() / m.mean
-            ));
-        }
+        let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        let (m, s) = (mean(&measured), mean(&simulated));
         // x: 1 for the real tests, 2 for the simulated heaps, named on the axis.
         let shown = ui.scope(|ui| {
             readable(Plot::new("validate"))
@@ -155,18 +163,12 @@ impl ValidateView {
                 .show(ui, |p| {
                     let pts = |v: &[f64], x: f64| v.iter().map(|a| [x, *a]).collect::<Vec<_>>();
                     p.points(Points::new("measured", pts(&measured, 1.0)).radius(5.0));
-                    p.points(Points::new("simulated", pts(&self.simulated, 2.0)).radius(5.0));
-                    if let Some(m) = &m {
-                        p.line(Line::new(
-                            "measured mean",
-                            vec![[0.7, m.mean], [1.3, m.mean]],
-                        ));
+                    p.points(Points::new("simulated", pts(&simulated, 2.0)).radius(5.0));
+                    if let Some(m) = m {
+                        p.line(Line::new("measured mean", vec![[0.7, m], [1.3, m]]));
                     }
-                    if let Some(s) = &s {
-                        p.line(Line::new(
-                            "simulated mean",
-                            vec![[1.7, s.mean], [2.3, s.mean]],
-                        ));
+                    if let Some(s) = s {
+                        p.line(Line::new("simulated mean", vec![[1.7, s], [2.3, s]]));
                     }
                 })
         });
@@ -181,7 +183,7 @@ impl ValidateView {
                 for a in &measured {
                     csv.push_str(&format!("real test,{a}\n"));
                 }
-                for a in &self.simulated {
+                for a in &simulated {
                     csv.push_str(&format!("simulated heap,{a}\n"));
                 }
                 csv
@@ -190,5 +192,32 @@ impl ValidateView {
         if let Some(m) = self.exports.get() {
             ui.label(m);
         }
+    }
+}
+
+/// The report's lines, as `repose validate` prints them.
+fn report_lines(ui: &mut egui::Ui, r: &ValidationReport) {
+    ui.label(format!(
+        "measured {:.2} ± {:.2}° (population SD, as the paper)",
+        r.measured.mean, r.measured.std
+    ));
+    ui.label(format!(
+        "simulated {:.2} ± {:.2}° (every azimuth; the paper's +X/+Z views: {:.2} ± {:.2}°)",
+        r.simulated.mean,
+        r.simulated.std,
+        r.simulated_paper_views.mean,
+        r.simulated_paper_views.std
+    ));
+    ui.heading(format!("relative error {:.2} %", 100.0 * r.relative_error));
+    if let Some(n) = &r.noise {
+        ui.label(format!(
+            "between heaps SD {:.2}°, within a heap {:.2}° over {} flanks; {} replicates for a 95 % \
+             half-width of {:.2}° on the mean",
+            n.between_heap_sd_deg,
+            n.within_heap_sd_deg,
+            n.flanks_per_heap,
+            n.replicates_needed,
+            n.half_width_deg
+        ));
     }
 }
