@@ -134,9 +134,18 @@ fn bad_input_exits_2_and_names_the_flag() {
     // Validation's inputs are checked by the library's one rule and worded with the flags.
     let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/presets/paper-anthracite.toml");
     for (flags, words) in [
-        (&["--measured", "31,95"][..], "--measured: 95 is out of range"),
-        (&["--measured", "31", "--replicates", "0"][..], "--replicates = 0"),
-        (&["--measured", "31", "--half-width-deg", "0"][..], "--half-width-deg = 0"),
+        (
+            &["--measured", "31,95"][..],
+            "--measured: 95 is out of range",
+        ),
+        (
+            &["--measured", "31", "--replicates", "0"][..],
+            "--replicates = 0",
+        ),
+        (
+            &["--measured", "31", "--half-width-deg", "0"][..],
+            "--half-width-deg = 0",
+        ),
     ] {
         let mut args = vec!["validate", "--preset", paper];
         args.extend_from_slice(flags);
@@ -152,11 +161,21 @@ fn bad_input_exits_2_and_names_the_flag() {
     let dir = std::env::temp_dir().join(format!("repose-cli-limits-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("heap.csv");
-    std::fs::write(&file, "x,y,z,radius\n0,0,0.01,0.01\n0.02,0,0.01,0.01\n0,0,0.03,0.01\n").unwrap();
+    std::fs::write(
+        &file,
+        "x,y,z,radius\n0,0,0.01,0.01\n0.02,0,0.01,0.01\n0,0,0.03,0.01\n",
+    )
+    .unwrap();
     let file = file.to_string_lossy().to_string();
     for (flags, words) in [
-        (&["--azimuths", "91"][..], "--azimuths = 91 (allowed: 1..=90)"),
-        (&["--pixel-m", "0.02"][..], "--pixel-m = 0.02 (allowed: 0 < p <= 0.01)"),
+        (
+            &["--azimuths", "91"][..],
+            "--azimuths = 91 (allowed: 1..=90)",
+        ),
+        (
+            &["--pixel-m", "0.02"][..],
+            "--pixel-m = 0.02 (allowed: 0 < p <= 0.01)",
+        ),
     ] {
         let mut args = vec!["measure", file.as_str()];
         args.extend_from_slice(flags);
