@@ -29,10 +29,10 @@ for seed in $(seq "$n"); do
   (cd "$deck" && stdbuf -o0 liggghts -in in.lift -log log.lammps >screen.txt 2>&1) || {
     echo "LIGGGHTS failed for seed $seed:"; tail -5 "$deck/screen.txt"; exit 1; }
   wall=$(( $(date +%s) - start ))
-  size_max=$(awk -F= '/^size_max_m/ {v = $2; sub(/^[ \t]+/, "", v); sub(/[ \t#].*/, "", v); print v}' "$preset")
+  size_max=$(python3 -c 'import sys, tomllib; print(tomllib.load(open(sys.argv[1], "rb"))["particles"]["size_max_m"])' "$preset")
   line=$("$bin" measure "$deck/post/final.dump" ${size_max:+--size-max-m "$size_max"})
   angle=$("$bin" measure "$deck/post/final.dump" ${size_max:+--size-max-m "$size_max"} --json \
-    | awk -F': ' '/"angle_deg"/ {gsub(/,/, "", $2); print $2; exit}')
+    | python3 -c 'import json, sys; print(json.load(sys.stdin)["angle_deg"])')
   echo "LIGGGHTS seed $seed (${wall} s): $line"
   angles+=("$angle")
 done

@@ -21,14 +21,25 @@ for c in "${candidates[@]}"; do
     >"$out/analysis.txt" 2>"$out/log.txt"
 done
 
-# The slopes, blocked by replicate (common fills), of every candidate with runs.
+# The slopes, blocked by replicate (common fills), of every candidate with runs, from `analyze --json`.
 summary="$here/results/rolling-study/summary.txt"
+slope='import json, sys
+d = json.load(sys.stdin)
+a = next(t for t in d["regression"]["terms"] if t["name"] == "A")
+for p in d["points"]:
+    print("  A = %g: %d lifts, %.2f +- %.2f deg (SE %.2f)" % (p["values"][0], p["n"], p["mean"], p["sd"], p["se"]))
+pe = d.get("lack_of_fit") or {}
+if "sd_pure_error" in pe:
+    print("  pure error SD %.2f deg (%d df)" % (pe["sd_pure_error"], pe["df_pure_error"]))
+print("  %s: d(theta)/dA = %.1f +- %.1f deg per unit, p = %.3g" % (sys.argv[1], a["coef"], a["std_err"], a["p"]))'
 {
-  echo "# d(theta)/dA per candidate: repose analyze --factors A --block-replicates (and unblocked)"
+  echo "# d(theta)/dA per candidate: repose analyze --factors A, and with --block-replicates"
   for d in "$here"/results/rolling-study/*/; do
     [ -f "$d/runs.csv" ] || continue
     echo "== $(basename "$d")"
-    "$bin" analyze --runs "$d/runs.csv" --target 31.47 --factors A | sed -n '/design points/,/^regression/p;/^  A /p;/pure error/p'
-    "$bin" analyze --runs "$d/runs.csv" --target 31.47 --factors A --block-replicates | grep -E '^regression|^  A '
+    "$bin" analyze --runs "$d/runs.csv" --target 31.47 --factors A --json | python3 -c "$slope" unblocked \
+      || echo "  (no slope yet: $(basename "$d") has one level of A)"
+    "$bin" analyze --runs "$d/runs.csv" --target 31.47 --factors A --block-replicates --json 2>/dev/null \
+      | python3 -c "$slope" "blocked by replicate" | tail -1 || true
   done
 } >"$summary.tmp" && mv "$summary.tmp" "$summary"

@@ -3,7 +3,7 @@
 bin="${REPOSE_BIN:-$here/target/release/repose}"
 work="${WORK:-/tmp/repose-parity}"
 physics=(--set contact.variant=liggghts --set contact.lever_arm=auto ${SETS:-})
-size_max=$(awk -F= '/^size_max_m/ {v = $2; sub(/^[ \t]+/, "", v); sub(/[ \t#].*/, "", v); print v}' "$preset")
+size_max=$(python3 -c 'import sys, tomllib; print(tomllib.load(open(sys.argv[1], "rb"))["particles"]["size_max_m"])' "$preset")
 
 # open_results DIR: sets $csv to DIR/runs.csv, with its header when new.
 open_results() {
