@@ -247,31 +247,13 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<i32> {
 /// The `replicate` column of a runs file.
 fn replicate_column(path: &std::path::Path) -> anyhow::Result<Vec<usize>> {
     let file = path.display().to_string();
-    let mut reader = csv::Reader::from_path(path).map_err(|e| BadInput(format!("{file}: {e}")))?;
-    let col = reader
-        .headers()
-        .map_err(|e| BadInput(format!("{file}: {e}")))?
-        .iter()
-        .position(|h| h == "replicate")
-        .ok_or_else(|| {
-            BadInput(format!(
-                "{file}: --block-replicates needs a 'replicate' column"
-            ))
-        })?;
-    reader
-        .records()
-        .enumerate()
-        .map(|(k, rec)| {
-            let rec = rec.map_err(|e| BadInput(format!("{file}: row {}: {e}", k + 2)))?;
-            rec.get(col)
-                .and_then(|v| v.trim().parse().ok())
-                .ok_or_else(|| {
-                    BadInput(format!(
-                        "{file}: row {}, column 'replicate': not a whole number",
-                        k + 2
-                    ))
-                    .into()
-                })
-        })
-        .collect()
+    let text = std::fs::read_to_string(path).map_err(|e| BadInput(format!("{file}: {e}")))?;
+    let labels = repose::doe::analysis::RunLabels::from_csv_text(&text, &file)
+        .map_err(|e| BadInput(e.to_string()))?;
+    labels.replicate.ok_or_else(|| {
+        BadInput(format!(
+            "{file}: --block-replicates needs a 'replicate' column"
+        ))
+        .into()
+    })
 }

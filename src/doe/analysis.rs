@@ -137,6 +137,58 @@ impl Dataset {
     }
 }
 
+/// The `run` and `replicate` columns of a runs table, where it has them (a campaign's runs.csv has
+/// both; the paper's Table 3 only `run`), row for row with [`Dataset::from_csv_text`]'s runs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunLabels {
+    /// The design point of each row.
+    pub run: Option<Vec<usize>>,
+    /// The replicate of each row.
+    pub replicate: Option<Vec<usize>>,
+}
+
+impl RunLabels {
+    /// Reads the two columns of CSV text (`file` names it in errors); a cell that is not a whole
+    /// number is refused with its row and column, so no row is ever taken for another's replicate.
+    pub fn from_csv_text(text: &str, file: &str) -> Result<Self, DoeError> {
+        let bad = |m: String| DoeError::BadInput(format!("{file}: {m}"));
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let headers: Vec<String> = reader
+            .headers()
+            .map_err(|e| bad(e.to_string()))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let col = |name: &str| headers.iter().position(|h| h == name);
+        let (run_col, rep_col) = (col("run"), col("replicate"));
+        let (mut run, mut replicate) = (Vec::new(), Vec::new());
+        for (k, rec) in reader.records().enumerate() {
+            let rec = rec.map_err(|e| bad(format!("row {}: {e}", k + 2)))?;
+            let whole = |c: usize| {
+                rec.get(c)
+                    .and_then(|v| v.trim().parse::<usize>().ok())
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "row {}, column '{}': not a whole number",
+                            k + 2,
+                            headers[c]
+                        ))
+                    })
+            };
+            if let Some(c) = run_col {
+                run.push(whole(c)?);
+            }
+            if let Some(c) = rep_col {
+                replicate.push(whole(c)?);
+            }
+        }
+        Ok(Self {
+            run: run_col.map(|_| run),
+            replicate: rep_col.map(|_| replicate),
+        })
+    }
+}
+
 /// Range analysis of one factor.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[allow(non_snake_case)]
@@ -270,4 +322,29 @@ pub fn analyze_blocked(
         solution: None,
         solution_interval: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_labels_are_whole_numbers_row_for_row_or_refused_by_cell() {
+        let text = "run,replicate,A,angle_deg\n1,1,0.01,30\n1,2,0.01,31\n2,1,0.05,33\n";
+        let labels = RunLabels::from_csv_text(text, "runs.csv").unwrap();
+        assert_eq!(labels.run, Some(vec![1, 1, 2]));
+        assert_eq!(labels.replicate, Some(vec![1, 2, 1]));
+        // Table 3 has no replicate column: none, rather than a column of guesses.
+        let table3 = RunLabels::from_csv_text("run,A,angle_deg\n1,0.01,30\n", "t3").unwrap();
+        assert_eq!((table3.run, table3.replicate), (Some(vec![1]), None));
+        // A bad cell used to be skipped, which moved every later row onto the wrong replicate.
+        let bad = "run,replicate,A,angle_deg\n1,1,0.01,30\n1,x,0.01,31\n2,1,0.05,33\n";
+        let e = RunLabels::from_csv_text(bad, "runs.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("row 3") && e.contains("'replicate'") && e.contains("whole number"),
+            "{e}"
+        );
+    }
 }
