@@ -46,18 +46,7 @@ impl Dataset {
         factors: Option<&[String]>,
     ) -> Result<Self, DoeError> {
         let bad = |m: String| DoeError::BadInput(format!("{file}: {m}"));
-        let mut reader = csv::Reader::from_reader(text.as_bytes());
-        let headers: Vec<String> = reader
-            .headers()
-            .map_err(|e| bad(e.to_string()))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let mut cells: Vec<Vec<String>> = Vec::new();
-        for (k, rec) in reader.records().enumerate() {
-            let rec = rec.map_err(|e| bad(format!("row {}: {e}", k + 2)))?;
-            cells.push(rec.iter().map(str::to_string).collect());
-        }
+        let (headers, cells) = read_table(text, file)?;
         let col = |name: &str| headers.iter().position(|h| h == name);
         let r = col(response).ok_or_else(|| {
             bad(format!(
@@ -137,6 +126,25 @@ impl Dataset {
     }
 }
 
+/// The header and the cells, row by row, of CSV text (`file` names it in errors; rows are numbered as
+/// a spreadsheet shows them, the header being row 1).
+fn read_table(text: &str, file: &str) -> Result<(Vec<String>, Vec<Vec<String>>), DoeError> {
+    let bad = |m: String| DoeError::BadInput(format!("{file}: {m}"));
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let headers: Vec<String> = reader
+        .headers()
+        .map_err(|e| bad(e.to_string()))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let mut cells: Vec<Vec<String>> = Vec::new();
+    for (k, rec) in reader.records().enumerate() {
+        let rec = rec.map_err(|e| bad(format!("row {}: {e}", k + 2)))?;
+        cells.push(rec.iter().map(str::to_string).collect());
+    }
+    Ok((headers, cells))
+}
+
 /// The `run` and `replicate` columns of a runs table, where it has them (a campaign's runs.csv has
 /// both; the paper's Table 3 only `run`), row for row with [`Dataset::from_csv_text`]'s runs.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -152,18 +160,11 @@ impl RunLabels {
     /// number is refused with its row and column, so no row is ever taken for another's replicate.
     pub fn from_csv_text(text: &str, file: &str) -> Result<Self, DoeError> {
         let bad = |m: String| DoeError::BadInput(format!("{file}: {m}"));
-        let mut reader = csv::Reader::from_reader(text.as_bytes());
-        let headers: Vec<String> = reader
-            .headers()
-            .map_err(|e| bad(e.to_string()))?
-            .iter()
-            .map(str::to_string)
-            .collect();
+        let (headers, cells) = read_table(text, file)?;
         let col = |name: &str| headers.iter().position(|h| h == name);
         let (run_col, rep_col) = (col("run"), col("replicate"));
         let (mut run, mut replicate) = (Vec::new(), Vec::new());
-        for (k, rec) in reader.records().enumerate() {
-            let rec = rec.map_err(|e| bad(format!("row {}: {e}", k + 2)))?;
+        for (k, rec) in cells.iter().enumerate() {
             let whole = |c: usize| {
                 rec.get(c)
                     .and_then(|v| v.trim().parse::<usize>().ok())
