@@ -23,7 +23,7 @@ NU_COAL, NU_STEEL = 0.3, 0.29
 RHO_COAL = 1500.0
 E_CC, E_CS, MU_CC, MU_CS, MUR_CC, MUR_CS = 0.64, 0.65, 0.53, 0.38, 0.048, 0.03
 CYL_R = 0.065
-# The lift deck's cylinder mesh (src/experiment/export_liggghts.rs): 72 facets round, 6 rows up; a facet's
+# The lift deck's cylinder mesh (src/experiment/interop/export_liggghts.rs): 72 facets round, 6 rows up; a facet's
 # plane lies R cos(pi/72) from the axis, so a sphere that stays on the radius through a facet's centre meets
 # a plane at that distance (Repose's cylinder in the replay has this radius).
 CYL_SEGMENTS, CYL_ROWS = 72, 6
