@@ -2,8 +2,10 @@
 # The time-step study: a preset's lift at several fractions of the Rayleigh step on the same seeds, so
 # that each fraction's heaps can be compared seed by seed with the preset's own fraction.
 # Each lift's `repose run --json` document is kept in results/timestep-study/NAME/runs/; a lift whose
-# document exists is not run again (run the script again to resume, or with more seeds to extend), and a
-# killed lift leaves nothing behind. The table and the paired comparison: timestep-study.py NAME.
+# document exists is not run again (run the script again to resume, or with more seeds to extend). A lift
+# counts only once its document is renamed into place: a killed one leaves at most a .tmp that the next
+# run overwrites, and a failed one keeps its error in f<F>-s<S>.json.log and is tried again. The table and
+# the paired comparison: timestep-study.py NAME.
 #
 #   bench/timestep-study.sh PRESET NAME "FRACTIONS" "SEEDS"
 #   e.g. bench/timestep-study.sh presets/paper-anthracite.toml paper "0.2 0.3 0.4" "$(seq 1 8)"
