@@ -153,7 +153,7 @@ fn state_hash(w: &World) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     for id in w.body_ids() {
         let b = w.body_index(id);
-        let bodies = &w.bodies();
+        let bodies = w.bodies();
         for v in [
             bodies.pos[b],
             bodies.vel[b],
@@ -574,7 +574,7 @@ fn worst_pair_overlap_is_the_largest_over_all_sphere_pairs() {
         let mut last = 0.0;
         for step in 0..400 {
             w.step();
-            let s = &w.spheres();
+            let s = w.spheres();
             let mut largest = 0.0f64;
             for i in 0..s.pos.len() {
                 for j in i + 1..s.pos.len() {

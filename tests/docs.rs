@@ -54,8 +54,8 @@ fn the_interfaces_preset_table_is_the_field_table() {
     );
     // Every key the table lists is one the preset reader accepts (an override of it parses).
     let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/paper-anthracite.toml");
+    let preset = repose::experiment::preset::Preset::load(&paper, &[]).unwrap();
     for f in FIELDS {
-        let preset = repose::experiment::preset::Preset::load(&paper, &[]).unwrap();
         let v = f.value(&preset.preset);
         repose::experiment::preset::Preset::load(&paper, &[format!("{}={v}", f.key)])
             .unwrap_or_else(|e| panic!("{}: {e}", f.key));

@@ -196,7 +196,7 @@ fn replay(case: &str) -> Replay {
             frame
                 .iter()
                 .map(|reference| {
-                    let b = &world.bodies();
+                    let b = world.bodies();
                     let k = reference.body;
                     let arm = b.quat[k] * offsets[k];
                     let ours = Sample {

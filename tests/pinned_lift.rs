@@ -20,7 +20,7 @@ fn state_hash(world: &repose::dem::World) -> u64 {
             h = h.wrapping_mul(0x0000_0100_0000_01b3);
         }
     };
-    let b = &world.bodies();
+    let b = world.bodies();
     for id in world.body_ids() {
         let k = world.body_index(id);
         let q = b.quat[k];

@@ -55,7 +55,7 @@ pub fn check(
     dt_fraction: f64,
     max_overlap_fraction: f64,
 ) -> Result<(), HealthError> {
-    let b = &world.bodies();
+    let b = world.bodies();
     let suggest = 0.5 * dt_fraction;
     for k in 0..b.len() {
         if !b.active[k] {
@@ -78,7 +78,7 @@ pub fn check(
             });
         }
     }
-    let s = &world.spheres();
+    let s = world.spheres();
     // The step pipeline tracks the worst overlap of every evaluation, so this check sees every step's.
     let (frac, k) = world.worst_pair_overlap;
     let worst = (frac > max_overlap_fraction)

@@ -215,9 +215,10 @@ impl HeapViews {
 
 /// Sphere centres and radii of the active bodies.
 pub fn heap_spheres(world: &World) -> Vec<(DVec3, f64)> {
-    (0..world.spheres().pos.len())
-        .filter(|&s| world.bodies().active[world.spheres().body[s] as usize])
-        .map(|s| (world.spheres().pos[s], world.spheres().radius_m[s]))
+    let (spheres, bodies) = (world.spheres(), world.bodies());
+    (0..spheres.pos.len())
+        .filter(|&s| bodies.active[spheres.body[s] as usize])
+        .map(|s| (spheres.pos[s], spheres.radius_m[s]))
         .collect()
 }
 

@@ -504,13 +504,11 @@ fn simulate(
                 }
                 Phase::Lift => {
                     let rim = cylinder_base_z(world, cylinder);
-                    let top = world
-                        .spheres()
-                        .pos
-                        .iter()
-                        .zip(&world.spheres().radius_m)
-                        .zip(&world.spheres().body)
-                        .filter(|((_, _), b)| world.bodies().active[**b as usize])
+                    let (spheres, bodies) = (world.spheres(), world.bodies());
+                    let top = (spheres.pos.iter())
+                        .zip(&spheres.radius_m)
+                        .zip(&spheres.body)
+                        .filter(|((_, _), b)| bodies.active[**b as usize])
                         .map(|((x, r), _)| x.z + r)
                         .fold(0.0, f64::max);
                     if rim > top + p.cylinder.clearance_m
@@ -586,13 +584,14 @@ fn tunnelled(
     half_plate_m: f64,
     dt_fraction: f64,
 ) -> Result<(), RunError> {
-    for b in 0..world.bodies().len() {
-        let id = world.bodies().id[b].creation_index();
-        if world.bodies().active[b] || known.contains(&id) {
+    let bodies = world.bodies();
+    for b in 0..bodies.len() {
+        let id = bodies.id[b].creation_index();
+        if bodies.active[b] || known.contains(&id) {
             continue;
         }
         known.push(id);
-        let p = world.bodies().pos[b];
+        let p = bodies.pos[b];
         if p.x.abs() < 0.9 * half_plate_m && p.y.abs() < 0.9 * half_plate_m {
             return Err(RunError::Failed(format!(
                 "clump {id} passed through the plate at ({:.3}, {:.3}) m, t = {:.4} s (step {}): the time step is too long for its speed; try numerics.dt_fraction_of_rayleigh = {:.3} or slower clumps",
@@ -626,7 +625,7 @@ fn place_is_free(
         .iter()
         .map(|(c, r)| (*c - position).length() + r)
         .fold(0.0, f64::max);
-    let s = &world.spheres();
+    let s = world.spheres();
     (0..s.pos.len()).all(|k| {
         !world.bodies().active[s.body[k] as usize]
             || (s.pos[k] - position).length() >= reach + s.radius_m[k]
@@ -639,9 +638,10 @@ fn place_is_free(
 /// Σ m g z of the active bodies above the plate, J.
 fn potential_energy(world: &World) -> f64 {
     let g = -world.config().gravity_m_s2.z;
-    (0..world.bodies().len())
-        .filter(|&b| world.bodies().active[b])
-        .map(|b| world.bodies().mass_kg[b] * g * world.bodies().pos[b].z)
+    let bodies = world.bodies();
+    (0..bodies.len())
+        .filter(|&b| bodies.active[b])
+        .map(|b| bodies.mass_kg[b] * g * bodies.pos[b].z)
         .sum()
 }
 

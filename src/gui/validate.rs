@@ -8,6 +8,7 @@ use super::plot_export::{self, ExportMessage};
 
 use super::app::AppState;
 use super::jobs::Job;
+use crate::doe::friction::spread;
 use crate::experiment::preset::LoadedPreset;
 use crate::experiment::replicates::{ReplicateEvent, ReplicateRun};
 use crate::experiment::validation::{
@@ -129,13 +130,11 @@ impl ValidateView {
             }
         };
         let simulated: Vec<f64> = self.runs.iter().map(|r| r.angle_deg).collect();
-        let shown_report = (!measured.is_empty() && !self.runs.is_empty())
-            .then(|| report(&measured, self.runs.clone(), HALF_WIDTH_DEG).ok())
-            .flatten();
-        if let Some(r) = &shown_report {
+        // None until there is a measured angle and a finished replicate.
+        if let Ok(r) = &report(&measured, self.runs.clone(), HALF_WIDTH_DEG) {
             report_lines(ui, r);
         }
-        let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        let mean = |v: &[f64]| spread(v).ok().map(|s| s.mean);
         let (m, s) = (mean(&measured), mean(&simulated));
         // x: 1 for the real tests, 2 for the simulated heaps, named on the axis.
         let shown = ui.scope(|ui| {

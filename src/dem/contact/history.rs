@@ -17,7 +17,7 @@ pub struct ContactHistory {
 }
 
 /// The histories of a list of contacts, one column per spring. The rolling spring's column is empty
-/// unless the model has that spring ([`RollingModel::has_spring`]), so that the other models neither
+/// unless the model has that spring ([`super::RollingModel::has_spring`]), so that the other models neither
 /// read nor write its memory: with both springs side by side in one record, the default model's pair
 /// phase would stream twice the bytes it uses (without the rolling column it is 2.5–3.7 ns per
 /// sphere-step faster in the bench).

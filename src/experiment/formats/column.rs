@@ -212,7 +212,7 @@ fn best_rotation(from: &[DVec3], to: &[DVec3]) -> DQuat {
 pub fn write_column(path: &Path, world: &World, time_s: f64) -> Result<(), ColumnError> {
     let mut rows = Vec::new();
     let mut id = 0u64;
-    let b = &world.bodies();
+    let b = world.bodies();
     for body in world.body_ids() {
         let k = world.body_index(body);
         if !b.active[k] {

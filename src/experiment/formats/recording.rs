@@ -144,7 +144,7 @@ impl Frame {
     /// The current state of `world`: body tags are template indices, `scales` the template scales by body id,
     /// `cylinder` the height of the cylinder's rim when it is still there.
     pub fn of_world(world: &World, scales: &[f32], phase: u8, cylinder: Option<f64>) -> Self {
-        let b = &world.bodies();
+        let b = world.bodies();
         // In id order, so body k of every frame is the same body when the world renumbers its bodies.
         let bodies = world
             .body_ids()

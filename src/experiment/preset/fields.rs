@@ -280,7 +280,7 @@ pub static FIELDS: &[Field] = &[
         |p| p.imaging.band_high_fraction, |_p, v| v <= 1.0),
     field!(Whole, Imaging, "imaging.azimuths", "azimuths", "–",
         "views of the heap over 180°, two flanks each; the angle is the mean of all", "1..=90 views",
-        |p| p.imaging.azimuths, |_p, v| v.fract() == 0.0 && ImagingLimit::azimuths_allowed(v as usize)),
+        |p| p.imaging.azimuths, |_p, v| ImagingLimit::azimuths_allowed(v as usize)),
 ];
 
 /// A word choice of the preset: its TOML names and, for the app, a list of them.
