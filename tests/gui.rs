@@ -7,12 +7,12 @@ use std::time::{Duration, Instant};
 use eframe::egui;
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT as _, Queryable as _};
-use repose::gui::{App, View};
+use repose::gui::{App, Applied, Command, View};
 
 /// The app on its Parameters view (a first launch opens on Start).
 fn harness() -> Harness<'static, App> {
     let mut h = fresh_harness();
-    h.state_mut().state.view = View::Parameters;
+    h.state_mut().workbench.state.view = View::Parameters;
     h.run();
     h
 }
@@ -51,12 +51,21 @@ fn editing_a_parameter_changes_the_preset_and_flags_bad_values() {
     h.get_by_label("μr_cc (A)").set_value_accesskit(0.03);
     h.run();
     assert_eq!(
-        h.state().preset.interactions.coal_coal.rolling_friction,
+        h.state()
+            .workbench
+            .preset
+            .interactions
+            .coal_coal
+            .rolling_friction,
         0.03
     );
-    assert!(h.state().state.dirty, "an edit marks the preset unsaved");
+    assert!(
+        h.state().workbench.state.dirty,
+        "an edit marks the preset unsaved"
+    );
     assert!(
         h.state()
+            .workbench
             .state
             .preset_text
             .contains("rolling_friction = 0.03")
@@ -65,6 +74,7 @@ fn editing_a_parameter_changes_the_preset_and_flags_bad_values() {
     h.run();
     let err = h
         .state()
+        .workbench
         .preset_error
         .as_ref()
         .map(ToString::to_string)
@@ -94,20 +104,30 @@ fn unsaved_edits_are_not_discarded_without_asking() {
         "the app asks first"
     );
     assert_eq!(
-        h.state().preset.interactions.coal_coal.rolling_friction,
+        h.state()
+            .workbench
+            .preset
+            .interactions
+            .coal_coal
+            .rolling_friction,
         0.02
     );
     // The question is modal: a click beside it reaches no tab and only dismisses it, keeping the edits.
     h.get_by_label("Run").click();
     h.run();
     assert_eq!(
-        h.state().state.view,
+        h.state().workbench.state.view,
         View::Presets,
         "the dialog blocks the tabs"
     );
     assert!(h.query_by_label("Discard edits").is_none());
     assert_eq!(
-        h.state().preset.interactions.coal_coal.rolling_friction,
+        h.state()
+            .workbench
+            .preset
+            .interactions
+            .coal_coal
+            .rolling_friction,
         0.02
     );
     h.get_by_label("Demo preset").click();
@@ -115,7 +135,12 @@ fn unsaved_edits_are_not_discarded_without_asking() {
     h.get_by_label("Keep editing").click();
     h.run();
     assert_eq!(
-        h.state().preset.interactions.coal_coal.rolling_friction,
+        h.state()
+            .workbench
+            .preset
+            .interactions
+            .coal_coal
+            .rolling_friction,
         0.02
     );
     h.get_by_label("Demo preset").click();
@@ -123,10 +148,85 @@ fn unsaved_edits_are_not_discarded_without_asking() {
     h.get_by_label("Discard edits").click();
     h.run();
     assert_eq!(
-        h.state().preset.materials.coal.shear_modulus_pa,
+        h.state().workbench.preset.materials.coal.shear_modulus_pa,
         2e6,
         "the demo preset is loaded"
     );
+}
+
+#[test]
+fn the_first_lift_asks_about_unsaved_edits_and_then_runs() {
+    let mut h = harness();
+    h.get_by_label("μr_cc (A)").set_value_accesskit(0.02);
+    h.run();
+    open(&mut h, "Start");
+    h.get_by_label("Run a first lift (the demo preset, seconds)")
+        .click();
+    h.run();
+    assert!(h.query_by_label("Discard edits").is_some(), "asked first");
+    assert!(!h.state().run.running(), "nothing runs before the answer");
+    h.get_by_label("Discard edits").click();
+    h.run();
+    // The button's follow-up (start the lift, show Run) is carried out once the edits are discarded.
+    assert_eq!(h.state().workbench.state.view, View::Run);
+    assert!(h.state().run.running(), "the demo lift runs");
+    assert_eq!(
+        h.state().workbench.preset.materials.coal.shear_modulus_pa,
+        2e6
+    );
+    h.state_mut().run.cancel();
+}
+
+#[test]
+fn an_apply_is_answered_to_the_view_that_asked_and_sets_all_or_nothing() {
+    let mut h = harness();
+    let before = h.state().workbench.preset.clone();
+    h.state_mut().workbench.send(Command::ApplyToPreset {
+        from: View::Friction,
+        sets: vec![
+            ("interactions.coal_coal.static_friction".into(), 0.6),
+            ("interactions.coal_coal.no_such_number".into(), 1.0),
+        ],
+    });
+    h.run();
+    assert_eq!(
+        h.state().friction.applied,
+        Some(Applied::UnknownKey(
+            "interactions.coal_coal.no_such_number".into()
+        ))
+    );
+    assert_eq!(h.state().workbench.preset, before, "nothing set");
+    assert!(
+        h.state().design.applied.is_none(),
+        "only the asking view is answered"
+    );
+    h.state_mut().workbench.send(Command::ApplyToPreset {
+        from: View::Design,
+        sets: vec![("interactions.coal_coal.static_friction".into(), 0.6)],
+    });
+    h.run();
+    assert!(matches!(&h.state().design.applied, Some(Applied::Done(s)) if s.len() == 1));
+    assert_eq!(
+        h.state()
+            .workbench
+            .preset
+            .interactions
+            .coal_coal
+            .static_friction,
+        0.6
+    );
+    // A value out of range is set (the table flags it) and the answer says the preset is refused.
+    h.state_mut().workbench.send(Command::ApplyToPreset {
+        from: View::Calibrate,
+        sets: vec![("materials.coal.poisson".into(), 0.7)],
+    });
+    h.run();
+    let answer = h.state().calibrate.applied.clone().unwrap();
+    assert!(
+        answer.failed() && answer.to_string().contains("poisson"),
+        "{answer}"
+    );
+    assert!(h.state().workbench.runnable_preset().is_err());
 }
 
 #[test]
@@ -139,7 +239,7 @@ fn a_tiny_run_shows_progress_a_result_and_scrubs() {
     h.get_by_label("N clumps").set_value_accesskit(12.0);
     h.get_by_label("H_cyl").set_value_accesskit(0.2);
     h.run();
-    assert_eq!(h.state().preset.particles.count, 12);
+    assert_eq!(h.state().workbench.preset.particles.count, 12);
     open(&mut h, "Run");
     h.get_by_label("Run lift").click();
     h.run_steps(2);
@@ -176,9 +276,13 @@ fn a_tiny_run_shows_progress_a_result_and_scrubs() {
         h.query_all_by_label_contains("θ = ").next().is_some(),
         "the angle is shown"
     );
-    let n = h.state().run.frames.len();
+    let n = h.state().workbench.lift.frames.len();
     assert!(n > 10);
-    assert_eq!(h.state().run.frame, n - 1, "follows the newest frame");
+    assert_eq!(
+        h.state().workbench.lift.frame,
+        n - 1,
+        "follows the newest frame"
+    );
     // The list of finished runs has it, with its final +X profile to overlay.
     let runs = &h.state().run.finished_runs;
     assert_eq!(runs.len(), 1);
@@ -198,14 +302,22 @@ fn a_tiny_run_shows_progress_a_result_and_scrubs() {
     std::fs::remove_file(&picture).ok();
     h.key_press(egui::Key::Home);
     h.run();
-    assert_eq!(h.state().run.frame, 0, "Home goes to the first frame");
+    assert_eq!(
+        h.state().workbench.lift.frame,
+        0,
+        "Home goes to the first frame"
+    );
     h.key_press(egui::Key::ArrowRight);
     h.run();
-    assert_eq!(h.state().run.frame, 1, "the right arrow steps one frame");
+    assert_eq!(
+        h.state().workbench.lift.frame,
+        1,
+        "the right arrow steps one frame"
+    );
     // The Silhouettes view measures the frame shown.
     h.key_press(egui::Key::End);
     h.run();
-    assert_eq!(h.state().run.frame, n - 1);
+    assert_eq!(h.state().workbench.lift.frame, n - 1);
     open(&mut h, "Silhouettes");
     assert!(
         h.state()
@@ -221,11 +333,11 @@ fn a_tiny_run_shows_progress_a_result_and_scrubs() {
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "frame")
         .set_value_accesskit(0.0);
     h.run_steps(2);
-    assert_eq!(h.state().run.frame, 0);
-    assert!(!h.state().run.follow);
+    assert_eq!(h.state().workbench.lift.frame, 0);
+    assert!(!h.state().workbench.lift.follow);
     h.get_by_label("last").click();
     h.run_steps(2);
-    assert_eq!(h.state().run.frame, n - 1);
+    assert_eq!(h.state().workbench.lift.frame, n - 1);
     // Dragging the upper band line down to 55 % of the heap height makes a manual band and re-measures.
     let before = h.state().silhouettes.angles.clone();
     let height = result.heap_height_m[0];
@@ -279,7 +391,7 @@ fn design_levels_edit_and_the_table_3_analysis_reads_in_the_tables() {
         vec![0.01, 0.03, 0.05, 0.07]
     );
     assert!(
-        h.state().state.design_text.contains("0.07"),
+        h.state().workbench.state.design_text.contains("0.07"),
         "the edit reaches the design file text"
     );
 }
@@ -289,7 +401,7 @@ fn every_view_opens() {
     let mut h = harness();
     for v in View::ALL {
         open(&mut h, v.label());
-        assert_eq!(h.state().state.view, v);
+        assert_eq!(h.state().workbench.state.view, v);
     }
 }
 
@@ -336,7 +448,7 @@ fn an_invalid_value_blocks_every_run_and_says_which() {
     tiny_demo(&mut h);
     h.get_by_label("μr_cc (A)").set_value_accesskit(-1.0);
     h.run();
-    assert!(h.state().preset_error.is_some(), "−1 is refused");
+    assert!(h.state().workbench.preset_error.is_some(), "−1 is refused");
     for (view, button) in [
         ("Run", "Run lift"),
         ("Validate", "Run replicates"),
@@ -467,7 +579,7 @@ fn the_app_redraws_only_when_something_changed() {
     );
     // With the real context, as in the app: a running job's events ask for a redraw, throttled.
     let ctx = h.ctx.clone();
-    h.state_mut().ctx = Some(ctx);
+    h.state_mut().workbench.repaint = Some(ctx);
     tiny_demo(&mut h);
     h.get_by_label("N clumps").set_value_accesskit(80.0);
     h.run();
@@ -505,7 +617,7 @@ fn the_app_redraws_only_when_something_changed() {
 fn validate_replicates_redraw_only_on_their_events_and_cancel() {
     let mut h = harness();
     let ctx = h.ctx.clone();
-    h.state_mut().ctx = Some(ctx);
+    h.state_mut().workbench.repaint = Some(ctx);
     tiny_demo(&mut h);
     h.get_by_label("N clumps").set_value_accesskit(80.0);
     h.run();
@@ -570,7 +682,7 @@ fn a_typed_path_opens_a_photo_and_so_does_a_dropped_file() {
     // A dropped file opens in the view that reads it.
     h.state_mut().open_dropped(path.clone());
     h.run();
-    assert_eq!(h.state().state.view, View::Photo);
+    assert_eq!(h.state().workbench.state.view, View::Photo);
     assert!(matches!(&h.state().photo.result, Some(Ok(_))));
     std::fs::remove_file(&path).ok();
 }
@@ -579,7 +691,7 @@ fn a_typed_path_opens_a_photo_and_so_does_a_dropped_file() {
 fn a_first_launch_starts_here_and_one_click_runs_the_demo() {
     let mut h = fresh_harness();
     h.run();
-    assert_eq!(h.state().state.view, View::Start);
+    assert_eq!(h.state().workbench.state.view, View::Start);
     assert!(h.query_by_label("Start here").is_some());
     assert!(
         h.query_all_by_label_contains("Ctrl +").next().is_some(),
@@ -588,7 +700,7 @@ fn a_first_launch_starts_here_and_one_click_runs_the_demo() {
     h.get_by_label("Run a first lift (the demo preset, seconds)")
         .click();
     h.run_steps(2);
-    assert_eq!(h.state().state.view, View::Run);
+    assert_eq!(h.state().workbench.state.view, View::Run);
     assert!(h.state().run.running(), "the demo lift runs");
     assert!(h.query_by_label("built-in demo preset").is_some());
     h.state_mut().run.cancel();
@@ -639,18 +751,27 @@ fn apply_writes_the_tilt_tests_mu_and_the_solved_value_into_the_preset() {
     assert_eq!(apply.len(), 2, "one Apply per pair");
     apply[0].click();
     h.run_steps(2);
-    let mu = h.state().preset.interactions.coal_coal.static_friction;
+    let mu = h
+        .state()
+        .workbench
+        .preset
+        .interactions
+        .coal_coal
+        .static_friction;
     let expected = 28f64.to_radians().tan();
     assert!(
         (mu - expected).abs() < 1e-9,
         "μs = {mu}, want tan 28° = {expected}"
     );
-    assert!(h.state().state.dirty, "an applied value is an unsaved edit");
+    assert!(
+        h.state().workbench.state.dirty,
+        "an applied value is an unsaved edit"
+    );
     // Design: the paper's Table 3 solved for A at B = 0.03 gives 0.0479; "Apply" writes A and B.
     open(&mut h, "Design");
     h.get_by_label("Apply to the preset").click();
     h.run_steps(2);
-    let p = &h.state().preset;
+    let p = &h.state().workbench.preset;
     let a = p.interactions.coal_coal.rolling_friction;
     assert!((a - 0.0479).abs() < 5e-4, "A = {a}");
     assert_eq!(p.interactions.coal_steel.rolling_friction, 0.03);
@@ -682,7 +803,7 @@ fn the_design_interval_counts_the_real_tests_scatter() {
 #[test]
 fn text_that_is_not_a_number_is_named_not_swallowed() {
     let mut h = harness();
-    let before = h.state().preset.materials.coal.poisson;
+    let before = h.state().workbench.preset.materials.coal.poisson;
     let field = h.get_by_label("ν_coal");
     field.focus();
     h.run();
@@ -690,7 +811,7 @@ fn text_that_is_not_a_number_is_named_not_swallowed() {
     h.run();
     h.key_press(egui::Key::Enter);
     h.run_steps(3);
-    assert_eq!(h.state().preset.materials.coal.poisson, before);
+    assert_eq!(h.state().workbench.preset.materials.coal.poisson, before);
     assert!(
         h.query_all_by_label_contains("“abc” is not a number: materials.coal.poisson keeps")
             .next()
@@ -784,7 +905,15 @@ fn calibrate_runs_the_loaded_preset_stops_resumes_and_applies() {
     if let Some(x) = report.solution() {
         h.get_by_label("Apply to the preset").click();
         h.run_steps(2);
-        assert_eq!(h.state().preset.interactions.coal_coal.rolling_friction, x);
+        assert_eq!(
+            h.state()
+                .workbench
+                .preset
+                .interactions
+                .coal_coal
+                .rolling_friction,
+            x
+        );
     }
     // Another session opens the folder and shows the same calibration without running a lift.
     let mut again = harness();
@@ -812,7 +941,7 @@ fn a_preset_saved_under_a_relative_name_is_remembered_and_named_in_full() {
     h.get_by_label("Save as").click();
     h.run();
     let full = std::fs::canonicalize(&name).unwrap();
-    let recent = h.state().state.recent.first().cloned().unwrap();
+    let recent = h.state().workbench.state.recent.first().cloned().unwrap();
     assert!(recent.is_absolute(), "{}", recent.display());
     assert_eq!(std::fs::canonicalize(&recent).unwrap(), full);
     let message = h.state().presets.message.clone().unwrap_or_default();
@@ -823,20 +952,23 @@ fn a_preset_saved_under_a_relative_name_is_remembered_and_named_in_full() {
 #[test]
 fn parameters_show_the_texts_numbers_or_lock_when_the_text_cannot_be_read() {
     let mut h = harness();
-    let text = h.state().state.preset_text.clone();
+    let text = h.state().workbench.state.preset_text.clone();
     // Out of range: the table shows the text's value and flags it.
     let bad_value = text.replacen("poisson = 0.3", "poisson = 0.7", 1);
     assert_ne!(
         bad_value, text,
         "the paper preset has a coal Poisson ratio of 0.3"
     );
-    h.state_mut().set_preset_text(bad_value);
+    h.state_mut().workbench.set_preset_text(bad_value);
     h.run();
-    assert_eq!(h.state().preset.materials.coal.poisson, 0.7);
-    assert!(h.state().runnable_preset().is_err(), "nothing runs it");
+    assert_eq!(h.state().workbench.preset.materials.coal.poisson, 0.7);
+    assert!(
+        h.state().workbench.runnable_preset().is_err(),
+        "nothing runs it"
+    );
     // Unreadable (an unknown key): the last readable values stay, locked, and the text is not rewritten.
     let unknown = text.replacen("poisson = 0.3", "poison = 0.3", 1);
-    h.state_mut().set_preset_text(unknown.clone());
+    h.state_mut().workbench.set_preset_text(unknown.clone());
     h.run();
     assert!(
         h.query_all_by_label_contains("shows the last readable preset, locked")
@@ -848,7 +980,7 @@ fn parameters_show_the_texts_numbers_or_lock_when_the_text_cannot_be_read() {
         field.accesskit_node().is_disabled(),
         "a locked table takes no edits: {field:?}"
     );
-    assert_eq!(h.state().state.preset_text, unknown);
+    assert_eq!(h.state().workbench.state.preset_text, unknown);
     // Presets keeps its save row and says why it does not save.
     open(&mut h, "Presets");
     h.state_mut().presets.save_field.text = "target/never-written.toml".into();
@@ -863,8 +995,8 @@ fn parameters_show_the_texts_numbers_or_lock_when_the_text_cannot_be_read() {
 fn friction_says_which_angle_is_wrong_in_the_apps_words() {
     let mut h = harness();
     open(&mut h, "Friction");
-    h.state_mut().state.friction_angles[0] = "27.5, abc".into();
-    h.state_mut().state.friction_angles[1] = "95".into();
+    h.state_mut().workbench.state.friction_angles[0] = "27.5, abc".into();
+    h.state_mut().workbench.state.friction_angles[1] = "95".into();
     h.run();
     assert!(
         h.query_all_by_label_contains("“abc” is not a number (slide angles in degrees")
@@ -980,7 +1112,7 @@ fn every_invalid_value_shows_at_once_and_no_field_moves() {
     );
     assert_eq!(h.get_by_label("N clumps").rect(), before, "the form moved");
     assert!(
-        h.state().runnable_preset().is_err(),
+        h.state().workbench.runnable_preset().is_err(),
         "the app never runs an invalid preset"
     );
 }
@@ -996,11 +1128,11 @@ fn editing_a_field_keeps_the_files_comments_and_spellings() {
         "/presets/demo-fast.toml"
     ))
     .unwrap();
-    h.state_mut().set_preset_text(original.clone());
+    h.state_mut().workbench.set_preset_text(original.clone());
     h.run();
     h.get_by_label("ν_coal").set_value_accesskit(0.25);
     h.run();
-    let text = h.state().state.preset_text.clone();
+    let text = h.state().workbench.state.preset_text.clone();
     let changed: Vec<(&str, &str)> = original
         .lines()
         .zip(text.lines())
@@ -1011,7 +1143,7 @@ fn editing_a_field_keeps_the_files_comments_and_spellings() {
     // The comment after an edited value stays, and a large real keeps its exponent.
     h.get_by_label("G_coal").set_value_accesskit(3e6);
     h.run();
-    let text = h.state().state.preset_text.clone();
+    let text = h.state().workbench.state.preset_text.clone();
     assert!(
         text.contains("shear_modulus_pa = 3e6    # softened 100 x (paper: 2e8)"),
         "{text}"
@@ -1019,13 +1151,13 @@ fn editing_a_field_keeps_the_files_comments_and_spellings() {
     // A value the file did not hold goes into its table, and reads back.
     h.get_by_label("pixel").set_value_accesskit(0.0006);
     h.run();
-    let text = h.state().state.preset_text.clone();
+    let text = h.state().workbench.state.preset_text.clone();
     assert!(text.contains("pixel_m = 0.0006"), "{text}");
     assert!(text.starts_with(&original.lines().take(8).collect::<Vec<_>>().join("\n")));
     let back = repose::experiment::preset::Preset::parse(&text, "edited", &[]).unwrap();
     assert_eq!(back.imaging.pixel_m, 0.0006);
     assert_eq!(back.materials.coal.poisson, 0.25);
-    assert_eq!(back, h.state().preset);
+    assert_eq!(back, h.state().workbench.preset);
 }
 
 /// The 3-D view zooms onto the point under the pointer (the heap stays under it and in view after ten
@@ -1160,7 +1292,7 @@ fn the_timeline_phase_names_are_never_cut_off() {
     let mut h = harness();
     tiny_lift(&mut h);
     // The settle after the lift made as short as a real lift's can be: its last 3 % of the time.
-    let frames = &mut h.state_mut().run.frames;
+    let frames = &mut h.state_mut().workbench.lift.frames;
     let (t0, t1) = (frames[0].time_s, frames[frames.len() - 1].time_s);
     for f in frames.iter_mut() {
         if f.phase == 3 {
@@ -1200,7 +1332,7 @@ fn design_reads_a_real_campaign_on_one_screen() {
     // Apply the Table 3 solution, then load the campaign: the message is about the old solution.
     h.get_by_label("Apply to the preset").click();
     h.run_steps(2);
-    assert!(h.state().design.apply_message.is_some());
+    assert!(h.state().design.applied.is_some());
     let runs = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/results/earlier-engine/paper-campaign-nine/runs.csv"
@@ -1210,7 +1342,7 @@ fn design_reads_a_real_campaign_on_one_screen() {
         .load_runs_csv(std::path::Path::new(runs));
     h.run_steps(3);
     assert_eq!(h.state().design.rows.len(), 81);
-    assert!(h.state().design.apply_message.is_none(), "stale message");
+    assert!(h.state().design.applied.is_none(), "stale message");
     let regression = h.get_by_label_contains("Regression: R²");
     assert!(
         regression.rect().bottom() < 800.0,

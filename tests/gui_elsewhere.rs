@@ -20,23 +20,23 @@ fn the_app_runs_a_campaign_when_started_elsewhere() {
     let mut h = Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .build_ui_state(|ui, app: &mut App| app.ui(ui), App::default());
-    h.state_mut().state.view = View::Presets;
+    h.state_mut().workbench.state.view = View::Presets;
     h.run();
     h.get_by_label("Demo preset").click();
     h.run();
-    h.state_mut().state.view = View::Parameters;
+    h.state_mut().workbench.state.view = View::Parameters;
     h.run();
     h.get_by_label("N clumps").set_value_accesskit(12.0);
     h.get_by_label("H_cyl").set_value_accesskit(0.2);
     h.run();
     assert!(
-        h.state().preset_error.is_none(),
+        h.state().workbench.preset_error.is_none(),
         "{:?}",
-        h.state().preset_error
+        h.state().workbench.preset_error
     );
     let out = dir.join("campaign");
     h.state_mut().design.out = out.clone();
-    h.state_mut().state.view = View::Design;
+    h.state_mut().workbench.state.view = View::Design;
     h.run();
     h.get_by_label("Run campaign").click();
     h.run_steps(2);

@@ -1,4 +1,5 @@
-//! The app: state, the view switch, and the scripted modes (screenshots, frame-rate measurement).
+//! The app: the views over one shared workbench, the commands they send, the tab switch, and the
+//! scripted modes (screenshots, frame-rate measurement).
 
 use std::path::PathBuf;
 use std::sync::mpsc::{Receiver, channel};
@@ -16,10 +17,10 @@ use super::photo::PhotoView;
 use super::presets::PresetsView;
 use super::run_view::RunView;
 use super::silhouettes::SilhouettesView;
+use super::start::StartView;
 use super::validate::ValidateView;
-use crate::experiment::preset::fields::Field;
-use crate::experiment::preset::text as preset_text;
-use crate::experiment::preset::{LoadedPreset, Preset, PresetError};
+use super::workbench::{Command, Confirm, Workbench, WorkbenchView};
+use crate::experiment::preset::{LoadedPreset, Preset};
 
 /// The built-in presets, so the app works from any folder.
 pub const PAPER_PRESET: &str = include_str!("../../presets/paper-anthracite.toml");
@@ -142,21 +143,13 @@ impl Default for AppState {
     }
 }
 
-/// A question the app asks before it discards something.
-pub enum Confirm {
-    /// Replace the edited preset by this text (and its origin).
-    ReplacePreset(String, Origin),
-}
-
-/// The workbench.
+/// The workbench: the shared state and one value per view.
 pub struct App {
-    /// Persisted state.
-    pub state: AppState,
-    /// The preset parsed from `state.preset_text` (the last valid one when the text is invalid).
-    pub preset: Preset,
-    /// The current validation error, if any.
-    pub preset_error: Option<PresetError>,
-    /// Views.
+    /// What the views share (the persisted state, the preset, the shown lift, the command queue).
+    pub workbench: Workbench,
+    /// See [`StartView`].
+    pub start: StartView,
+    /// See [`ParamsView`].
     pub params: ParamsView,
     /// See [`RunView`].
     pub run: RunView,
@@ -174,13 +167,9 @@ pub struct App {
     pub validate: ValidateView,
     /// See [`PresetsView`].
     pub presets: PresetsView,
-    /// A pending confirmation.
-    pub confirm: Option<Confirm>,
     /// The frame the pending confirmation was first shown in (the click that asked for it must not
     /// also dismiss it).
     confirm_shown_at: Option<u64>,
-    /// Repaint context for background jobs (None in tests).
-    pub ctx: Option<egui::Context>,
     launch: LaunchOptions,
     script: Option<Script>,
     frame_times: Vec<f64>,
@@ -215,19 +204,10 @@ impl App {
 
     /// An app started with launch options.
     pub fn with_launch(state: AppState, launch: LaunchOptions, ctx: Option<egui::Context>) -> Self {
-        let (preset, preset_error) = match Preset::parse(&state.preset_text, "preset", &[]) {
-            Ok(p) => (p, None),
-            Err(e) => (
-                Preset::parse(PAPER_PRESET, "paper-anthracite.toml", &[])
-                    .unwrap_or_else(|_| unreachable_preset()),
-                Some(e),
-            ),
-        };
         let design = DesignView::new(&state.design_text);
         let mut app = Self {
-            state,
-            preset,
-            preset_error,
+            workbench: Workbench::new(state, ctx),
+            start: StartView,
             params: ParamsView,
             run: RunView::default(),
             silhouettes: SilhouettesView::default(),
@@ -237,32 +217,29 @@ impl App {
             photo: PhotoView::default(),
             validate: ValidateView::default(),
             presets: PresetsView::default(),
-            confirm: None,
             confirm_shown_at: None,
-            ctx,
             launch,
             script: None,
             frame_times: Vec::new(),
             recent_frames: std::collections::VecDeque::new(),
             last_frame: None,
         };
+        let wb = &mut app.workbench;
         if app.launch.screenshot_dir.is_some() {
             // The demo preset's lift (seconds) gives the Run and Silhouettes views something to show.
-            app.replace_preset(PAPER_PRESET.to_string(), Origin::BuiltIn(PAPER_NAME));
-            let demo = Preset::parse(DEMO_PRESET, "demo-fast.toml", &[]).ok();
-            if let Some(demo) = demo {
+            wb.replace_preset(PAPER_PRESET.to_string(), Origin::BuiltIn(PAPER_NAME));
+            if let Ok(demo) = Preset::parse(DEMO_PRESET, "demo-fast.toml", &[]) {
+                let repaint = wb.repaint.clone();
                 app.run
-                    .start(&LoadedPreset::in_memory(demo, None), app.ctx.clone());
+                    .start(&LoadedPreset::in_memory(demo, None), &mut wb.lift, repaint);
             }
             app.script = Some(Script {
                 step: ScriptStep::WaitRun,
                 started: Instant::now(),
             });
         } else if app.launch.fps_seconds.is_some() || app.launch.time_lift {
-            if let Ok(preset) = app.runnable_preset() {
-                app.run.start(&preset, app.ctx.clone());
-            }
-            app.state.view = View::Run;
+            wb.send(Command::StartLift);
+            wb.state.view = View::Run;
             app.script = Some(Script {
                 step: ScriptStep::Done,
                 started: Instant::now(),
@@ -271,53 +248,65 @@ impl App {
         if let Some(dir) = app.launch.calibration.clone() {
             app.calibrate.open(&dir);
             if app.launch.screenshot_dir.is_none() {
-                app.state.view = View::Calibrate;
+                app.workbench.state.view = View::Calibrate;
             }
         }
+        app.run_commands();
         app
     }
 
-    /// Parses edited preset text; keeps the last valid preset when it is refused.
-    pub fn set_preset_text(&mut self, text: String) {
-        // A readable text's numbers are shown even when one is out of range (the table flags it); a text
-        // that cannot be read leaves the last readable preset, which Parameters then shows locked.
-        match Preset::read_unchecked(&text, "preset", &[]) {
-            Ok(p) => {
-                self.preset_error = p.validate("preset").err();
-                self.preset = p;
+    /// The view shown in tab `v`.
+    pub fn view_mut(&mut self, v: View) -> &mut dyn WorkbenchView {
+        self.view_and_workbench(v).0
+    }
+
+    /// The view in tab `v` and the workbench, borrowed together.
+    fn view_and_workbench(&mut self, v: View) -> (&mut dyn WorkbenchView, &mut Workbench) {
+        let view: &mut dyn WorkbenchView = match v {
+            View::Start => &mut self.start,
+            View::Parameters => &mut self.params,
+            View::Run => &mut self.run,
+            View::Silhouettes => &mut self.silhouettes,
+            View::Design => &mut self.design,
+            View::Calibrate => &mut self.calibrate,
+            View::Friction => &mut self.friction,
+            View::Photo => &mut self.photo,
+            View::Validate => &mut self.validate,
+            View::Presets => &mut self.presets,
+        };
+        (view, &mut self.workbench)
+    }
+
+    /// Carries out the queued commands (and any they queue), in the order sent.
+    pub fn run_commands(&mut self) {
+        loop {
+            let commands = self.workbench.take_commands();
+            if commands.is_empty() {
+                return;
             }
-            Err(e) => self.preset_error = Some(e),
-        }
-        self.state.preset_text = text;
-    }
-
-    /// Whether the preset text cannot be read at all (the table then shows the last readable preset).
-    pub fn preset_text_unreadable(&self) -> bool {
-        matches!(
-            self.preset_error,
-            Some(PresetError::Malformed { .. } | PresetError::Unreadable { .. })
-        )
-    }
-
-    /// Replaces the preset (no question asked).
-    pub fn replace_preset(&mut self, text: String, origin: Origin) {
-        self.set_preset_text(text);
-        match origin {
-            Origin::File(path) => self.state.preset_path = Some(path),
-            Origin::BuiltIn(name) => {
-                self.state.preset_path = None;
-                self.state.preset_name = name.to_string();
+            for c in commands {
+                self.run_command(c);
             }
         }
-        self.state.dirty = false;
     }
 
-    /// Replaces the preset, asking first when there are unsaved edits.
-    pub fn open_preset(&mut self, text: String, origin: Origin) {
-        if self.state.dirty {
-            self.confirm = Some(Confirm::ReplacePreset(text, origin));
-        } else {
-            self.replace_preset(text, origin);
+    fn run_command(&mut self, command: Command) {
+        let wb = &mut self.workbench;
+        match command {
+            Command::ApplyToPreset { from, sets } => {
+                let (view, wb) = self.view_and_workbench(from);
+                view.applied(wb.apply(&sets));
+            }
+            Command::StartLift => match wb.runnable_preset() {
+                Ok(p) => {
+                    let repaint = wb.repaint.clone();
+                    self.run.start(&p, &mut wb.lift, repaint);
+                }
+                // The Run view shows why (its button is disabled with the reason beside it).
+                Err(e) => self.run.result = Some(Err(format!("not run: {e}"))),
+            },
+            Command::Open(path) => self.open_dropped(path),
+            Command::Show(v) => wb.state.view = v,
         }
     }
 
@@ -329,95 +318,35 @@ impl App {
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase)
             .unwrap_or_default();
+        let wb = &mut self.workbench;
         match ext.as_str() {
             "png" | "jpg" | "jpeg" => {
                 self.photo.open_field.text = path.display().to_string();
                 self.photo.measure(path);
-                self.state.view = View::Photo;
+                wb.state.view = View::Photo;
             }
             "toml" => {
-                super::presets::open_file(self, path);
-                self.state.view = View::Presets;
+                self.presets.open_file(wb, path);
+                wb.state.view = View::Presets;
             }
             "rpr" => {
-                if let Err(e) = self.run.open(path) {
+                if let Err(e) = self.run.open(path, &mut wb.lift) {
                     self.run.result = Some(Err(e));
                 }
-                self.state.view = View::Run;
+                wb.state.view = View::Run;
             }
             "csv" => {
                 self.design.load_runs_csv(&path);
-                self.state.view = View::Design;
+                wb.state.view = View::Design;
             }
             _ => {
                 self.presets.message = Some(format!(
                     "{}: not a file Repose opens (photos .png/.jpg, presets .toml, recordings .rpr, runs .csv)",
                     path.display()
                 ));
-                self.state.view = View::Presets;
+                wb.state.view = View::Presets;
             }
         }
-    }
-
-    /// The name of the preset in the app: its file, or the built-in it started from.
-    pub fn preset_name(&self) -> String {
-        self.state.preset_path.as_ref().map_or_else(
-            || self.state.preset_name.clone(),
-            |p| p.display().to_string(),
-        )
-    }
-
-    /// The app's preset ready to run (templates found beside its file, else built in), or why it cannot
-    /// run: the field that is out of range, as the preset check names it.
-    pub fn runnable_preset(&self) -> Result<LoadedPreset, String> {
-        if let Some(e) = &self.preset_error {
-            return Err(e.to_string());
-        }
-        Ok(LoadedPreset::in_memory(
-            self.preset.clone(),
-            self.state.preset_path.as_deref(),
-        ))
-    }
-
-    /// Sets preset values by dotted key (the Apply buttons of Friction and Design) and says what it did.
-    pub fn apply(&mut self, sets: &[(String, f64)]) -> String {
-        let mut done = Vec::new();
-        for (key, value) in sets {
-            match Field::named(key) {
-                Some(field) => {
-                    field.set(&mut self.preset, *value);
-                    done.push(format!("{key} = {value:.4}"));
-                }
-                None => return format!("cannot apply {key}: not a number of the preset"),
-            }
-        }
-        self.preset_edited();
-        match &self.preset_error {
-            Some(e) => format!(
-                "applied {}, but the preset is now refused: {e}",
-                done.join(", ")
-            ),
-            None => format!(
-                "applied {} to the preset (Parameters shows it; save it in Presets)",
-                done.join(", ")
-            ),
-        }
-    }
-
-    /// Writes the edited preset struct back to the text (after a table edit).
-    pub fn preset_edited(&mut self) {
-        match self.preset.validate("preset") {
-            Ok(()) => self.preset_error = None,
-            Err(e) => self.preset_error = Some(e),
-        }
-        // The text keeps its comments and spellings; only a text that cannot be read (the table is then
-        // locked, so this is a fallback) is written afresh.
-        let text = preset_text::with_values_of(&self.state.preset_text, &self.preset)
-            .or_else(|_| toml::to_string_pretty(&self.preset));
-        if let Ok(text) = text {
-            self.state.preset_text = text;
-        }
-        self.state.dirty = true;
     }
 
     /// Mean frame rate over the frames seen so far, fps.
@@ -458,11 +387,10 @@ impl App {
             }
         }
         self.last_frame = Some(now);
-        self.run.poll();
-        self.design.poll();
-        self.calibrate.poll();
-        self.friction.poll();
-        self.validate.poll();
+        for v in View::ALL {
+            let (view, wb) = self.view_and_workbench(v);
+            view.poll(wb);
+        }
         let dropped: Vec<PathBuf> = ui.ctx().input(|i| {
             i.raw
                 .dropped_files
@@ -471,8 +399,9 @@ impl App {
                 .collect()
         });
         for path in dropped {
-            self.open_dropped(path);
+            self.workbench.send(Command::Open(path));
         }
+        self.run_commands();
 
         let style = ui.style().clone();
         egui::Panel::top("tabs")
@@ -482,15 +411,16 @@ impl App {
                 ui.horizontal_wrapped(|ui| {
                     ui.heading("Repose");
                     ui.separator();
+                    let wb = &mut self.workbench;
                     for v in View::ALL {
-                        ui.selectable_value(&mut self.state.view, v, v.label());
+                        ui.selectable_value(&mut wb.state.view, v, v.label());
                     }
                     ui.separator();
-                    let name = self.preset_name();
+                    let name = wb.preset_name();
                     ui.label(format!(
                         "{}{}",
                         name,
-                        if self.state.dirty { " (edited)" } else { "" }
+                        if wb.state.dirty { " (edited)" } else { "" }
                     ));
                     ui.separator();
                     // Dark, light or the system's; a projector in a lit room reads light better.
@@ -521,63 +451,14 @@ impl App {
                     );
                 });
             });
+        let shown = self.workbench.state.view;
         egui::CentralPanel::default()
             .frame(unfilled(egui::Frame::central_panel(&style)))
-            .show(ui, |ui| match self.state.view {
-                View::Start => super::start::ui(self, ui),
-                View::Parameters => super::params::ui(self, ui),
-                View::Run => {
-                    let preset = self.runnable_preset();
-                    self.run.ui(ui, &preset, self.ctx.clone())
-                }
-                View::Silhouettes => self.silhouettes.ui(ui, &mut self.run),
-                View::Design => {
-                    let (preset, name) = (self.runnable_preset(), self.preset_name());
-                    self.design.ui(
-                        ui,
-                        &mut self.state.design_text,
-                        &preset,
-                        &name,
-                        self.ctx.clone(),
-                    )
-                }
-                View::Calibrate => {
-                    let preset = self.runnable_preset();
-                    self.calibrate.ui(ui, &preset, self.ctx.clone())
-                }
-                View::Friction => {
-                    let preset = self.runnable_preset();
-                    self.friction.ui(
-                        ui,
-                        &mut self.state.friction_angles,
-                        &preset,
-                        self.ctx.clone(),
-                    )
-                }
-                View::Photo => self.photo.ui(ui),
-                View::Validate => {
-                    let preset = self.runnable_preset();
-                    let demo = self.state.preset_path.is_none() && self.state.preset_name == DEMO_NAME;
-                    if demo {
-                        ui.colored_label(
-                            ui.visuals().warn_fg_color,
-                            "The demo preset (soft coal, a fast fill and lift) shows the method in seconds; it is not calibrated against the real test, so its error against the measured angles says nothing about a calibration. Use the paper preset, or your own, to validate.",
-                        );
-                    }
-                    self.validate
-                        .ui(ui, &mut self.state, &preset, self.ctx.clone())
-                }
-                View::Presets => super::presets::ui(self, ui),
+            .show(ui, |ui| {
+                let (view, wb) = self.view_and_workbench(shown);
+                view.ui(ui, wb);
             });
-        if let Some(sets) = self.friction.pending_apply.take() {
-            self.friction.apply_message = Some(self.apply(&sets));
-        }
-        if let Some(sets) = self.design.pending_apply.take() {
-            self.design.apply_message = Some(self.apply(&sets));
-        }
-        if let Some(sets) = self.calibrate.pending_apply.take() {
-            self.calibrate.apply_message = Some(self.apply(&sets));
-        }
+        self.run_commands();
         self.confirm_ui(ui);
         self.script_step(ui);
         // Only the frame-rate measurement draws continuously; a running job asks for its own repaints
@@ -588,7 +469,8 @@ impl App {
     }
 
     fn confirm_ui(&mut self, ui: &mut egui::Ui) {
-        let Some(Confirm::ReplacePreset(_, _)) = &self.confirm else {
+        let wb = &mut self.workbench;
+        let Some(Confirm::ReplacePreset(..)) = &wb.confirm else {
             self.confirm_shown_at = None;
             return;
         };
@@ -616,11 +498,15 @@ impl App {
         }
         match answer {
             Some(true) => {
-                if let Some(Confirm::ReplacePreset(text, origin)) = self.confirm.take() {
-                    self.replace_preset(text, origin);
+                if let Some(Confirm::ReplacePreset(text, origin, then)) = wb.confirm.take() {
+                    wb.replace_preset(text, origin);
+                    for c in then {
+                        wb.send(c);
+                    }
+                    self.run_commands();
                 }
             }
-            Some(false) => self.confirm = None,
+            Some(false) => wb.confirm = None,
             None => {}
         }
     }
@@ -673,12 +559,12 @@ impl App {
             ScriptStep::WaitRun => {
                 let timed_out = script.started.elapsed().as_secs() > 300;
                 if !self.run.running() || timed_out {
-                    self.run.select_last_frame();
+                    self.workbench.lift.select_last_frame();
                     script.step = ScriptStep::Show(0, 0);
                 }
             }
             ScriptStep::Show(k, frames) => {
-                self.state.view = View::ALL[*k];
+                self.workbench.state.view = View::ALL[*k];
                 *frames += 1;
                 // Let the view settle for a few frames (textures, layout) before the shot.
                 if *frames >= 4 {
@@ -735,9 +621,11 @@ fn unfilled(frame: egui::Frame) -> egui::Frame {
     frame.fill(egui::Color32::TRANSPARENT)
 }
 
-/// The built-in paper preset always parses (a test checks it); this is only the type-level fallback.
-fn unreachable_preset() -> Preset {
-    toml::from_str(PAPER_PRESET).unwrap_or_else(|_| panic!("the built-in paper preset must parse"))
+/// The built-in paper preset (it always parses, a test checks it; the panic is only its type-level
+/// fallback).
+pub(super) fn paper_preset() -> Preset {
+    Preset::parse(PAPER_PRESET, "paper-anthracite.toml", &[])
+        .unwrap_or_else(|_| panic!("the built-in paper preset must parse"))
 }
 
 impl eframe::App for App {
@@ -751,7 +639,7 @@ impl eframe::App for App {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, eframe::APP_KEY, &self.state);
+        eframe::set_value(storage, eframe::APP_KEY, &self.workbench.state);
     }
 
     /// The state is a few kilobytes: saved every few seconds, an app that is killed loses at most

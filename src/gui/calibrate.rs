@@ -7,9 +7,11 @@ use std::path::PathBuf;
 use eframe::egui;
 use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, Points};
 
+use super::app::View;
 use super::jobs::Job;
 use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
+use super::workbench::{Applied, Command, Workbench, WorkbenchView};
 use crate::doe::sequential::{Observation, RoundFit, Settings, fit};
 use crate::experiment::calibration::{
     CalibrationEvent, LiftRow, PresetLift, Report, RunOptions, read_lifts, read_report,
@@ -76,10 +78,8 @@ pub struct CalibrateView {
     settings: Option<Settings>,
     /// What went wrong, in words.
     pub error: Option<String>,
-    /// A factor value to write into the preset, taken by the app after the frame.
-    pub pending_apply: Option<Vec<(String, f64)>>,
-    /// What the last apply did.
-    pub apply_message: Option<String>,
+    /// What the last Apply did.
+    pub applied: Option<Applied>,
     /// The fitted curve over the range, recomputed when the lifts change.
     curve: Vec<[f64; 2]>,
     curve_lifts: usize,
@@ -100,8 +100,7 @@ impl Default for CalibrateView {
             report: None,
             settings: None,
             error: None,
-            pending_apply: None,
-            apply_message: None,
+            applied: None,
             curve: Vec::new(),
             curve_lifts: 0,
             exports: ExportMessage::default(),
@@ -123,7 +122,7 @@ impl CalibrateView {
     }
 
     /// Takes the worker's events.
-    pub fn poll(&mut self) {
+    fn take_events(&mut self) {
         let Some(job) = &self.job else { return };
         for e in job.drain() {
             match e {
@@ -288,16 +287,17 @@ impl CalibrateView {
         }));
     }
 
-    /// Shows the view.
-    pub fn ui(
-        &mut self,
-        ui: &mut egui::Ui,
-        preset: &Result<LoadedPreset, String>,
-        ctx: Option<egui::Context>,
-    ) {
+    /// Shows the view over the app's preset (or why it cannot run).
+    fn show(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        let preset = wb.runnable_preset();
         egui::ScrollArea::vertical().show(ui, |ui| {
-            self.form_ui(ui, preset, ctx);
-            self.status_ui(ui);
+            self.form_ui(ui, &preset, wb.repaint.clone());
+            if let Some(sets) = self.status_ui(ui) {
+                wb.send(Command::ApplyToPreset {
+                    from: View::Calibrate,
+                    sets,
+                });
+            }
             self.plots_ui(ui);
         });
     }
@@ -385,7 +385,8 @@ impl CalibrateView {
         });
     }
 
-    fn status_ui(&mut self, ui: &mut egui::Ui) {
+    /// The calibration's state in words; returns the preset values to apply when Apply was clicked.
+    fn status_ui(&mut self, ui: &mut egui::Ui) -> Option<Vec<(String, f64)>> {
         let error_colour = ui.visuals().error_fg_color;
         if let Some(e) = &self.error {
             ui.colored_label(error_colour, e);
@@ -436,6 +437,7 @@ impl CalibrateView {
         }
         let solution = self.rounds.last().and_then(|r| r.solution);
         let key = self.form.key.trim().to_string();
+        let mut apply = None;
         ui.horizontal(|ui| {
             let can = solution.is_some() && !self.running();
             let b = ui
@@ -451,12 +453,13 @@ impl CalibrateView {
             if b.clicked()
                 && let Some(x) = solution
             {
-                self.pending_apply = Some(vec![(key, x)]);
+                apply = Some(vec![(key, x)]);
             }
-            if let Some(m) = &self.apply_message {
-                ui.label(m);
+            if let Some(a) = &self.applied {
+                a.show(ui);
             }
         });
+        apply
     }
 
     fn refresh_curve(&mut self) {
@@ -595,5 +598,19 @@ impl CalibrateView {
         if let Some(m) = self.exports.get() {
             ui.label(m);
         }
+    }
+}
+
+impl WorkbenchView for CalibrateView {
+    fn poll(&mut self, _wb: &mut Workbench) {
+        self.take_events();
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        self.show(ui, wb);
+    }
+
+    fn applied(&mut self, answer: Applied) {
+        self.applied = Some(answer);
     }
 }

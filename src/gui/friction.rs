@@ -6,7 +6,9 @@ use egui_plot::{Legend, Line, Plot, Points};
 use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 
+use super::app::View;
 use super::jobs::Job;
+use super::workbench::{Applied, Command, Workbench, WorkbenchView};
 use crate::doe::friction::{FrictionResult, friction_from_angles};
 use crate::experiment::preset::LoadedPreset;
 use crate::experiment::tilt::{TiltPair, TiltResult, TiltSetup, run_tilt};
@@ -17,10 +19,8 @@ pub struct FrictionView {
     job: Option<Job<(usize, Result<TiltResult, String>)>>,
     /// Virtual tilt results per pair.
     pub tilt: [Option<Result<TiltResult, String>>; 2],
-    /// Preset values the user asked to apply (dotted key, value); the app takes them.
-    pub pending_apply: Option<Vec<(String, f64)>>,
-    /// What the last apply did.
-    pub apply_message: Option<String>,
+    /// What the last Apply did.
+    pub applied: Option<Applied>,
     /// What the last plot export did.
     exports: ExportMessage,
 }
@@ -38,7 +38,7 @@ const PAIRS: [&str; 2] = [
 
 impl FrictionView {
     /// Takes tilt results.
-    pub fn poll(&mut self) {
+    fn take_results(&mut self) {
         if let Some(job) = &self.job {
             for (k, r) in job.drain() {
                 self.tilt[k] = Some(r);
@@ -65,14 +65,10 @@ impl FrictionView {
         }));
     }
 
-    /// Shows the view.
-    pub fn ui(
-        &mut self,
-        ui: &mut egui::Ui,
-        angles: &mut [String; 2],
-        preset: &Result<LoadedPreset, String>,
-        ctx: Option<egui::Context>,
-    ) {
+    /// Shows the view: the plate angles kept in the app's state, the preset the tilt test runs.
+    fn show(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        let preset = wb.runnable_preset();
+        let mut apply = None;
         ui.label("Slide angles of the inclined-plate test, degrees, comma separated (the paper's section 2.1).");
         let mut results: Vec<Option<FrictionResult>> = Vec::new();
         egui::Grid::new("friction").striped(true).show(ui, |ui| {
@@ -87,7 +83,7 @@ impl FrictionView {
                 ui.label(h);
             }
             ui.end_row();
-            for (k, text) in angles.iter_mut().enumerate() {
+            for (k, text) in wb.state.friction_angles.iter_mut().enumerate() {
                 let l = ui.label(PAIRS[k]);
                 ui.add_sized([200.0, 20.0], egui::TextEdit::singleline(text))
                     .labelled_by(l.id);
@@ -120,8 +116,7 @@ impl FrictionView {
                             ))
                             .clicked()
                         {
-                            self.pending_apply =
-                                Some(vec![(STATIC_FRICTION_KEYS[k].to_string(), r.mu)]);
+                            apply = Some(vec![(STATIC_FRICTION_KEYS[k].to_string(), r.mu)]);
                         }
                         results.push(Some(r));
                     }
@@ -133,8 +128,14 @@ impl FrictionView {
                 ui.end_row();
             }
         });
-        if let Some(m) = &self.apply_message {
-            ui.label(m);
+        if let Some(sets) = apply {
+            wb.send(Command::ApplyToPreset {
+                from: View::Friction,
+                sets,
+            });
+        }
+        if let Some(a) = &self.applied {
+            a.show(ui);
         }
         let shown = ui.scope(|ui| {
             readable(Plot::new("tilt-angles"))
@@ -189,9 +190,9 @@ impl FrictionView {
                 "Virtual tilt test",
                 "one lump of the preset's template on a plane tilted at 0.5°/s",
                 !running,
-                preset,
+                &preset,
             ) {
-                self.start_tilt(p, ctx);
+                self.start_tilt(p, wb.repaint.clone());
             }
             // Text, not a spinner: a spinner redraws the app every frame while the test runs.
             if running {
@@ -212,5 +213,19 @@ impl FrictionView {
                 None => {}
             }
         }
+    }
+}
+
+impl WorkbenchView for FrictionView {
+    fn poll(&mut self, _wb: &mut Workbench) {
+        self.take_results();
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        self.show(ui, wb);
+    }
+
+    fn applied(&mut self, answer: Applied) {
+        self.applied = Some(answer);
     }
 }

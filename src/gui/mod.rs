@@ -13,11 +13,15 @@ mod plot_export;
 mod presets;
 mod run_view;
 mod scene;
+mod shown_lift;
 mod silhouettes;
 mod start;
 mod validate;
+mod workbench;
 
 pub use app::{App, AppState, View};
+pub use shown_lift::ShownLift;
+pub use workbench::{Applied, Command, Confirm, Workbench, WorkbenchView};
 
 use std::path::PathBuf;
 

@@ -2,7 +2,7 @@
 
 use eframe::egui;
 
-use super::app::App;
+use super::workbench::{Workbench, WorkbenchView};
 use crate::experiment::preset::fields::{Choice, FIELDS, Field, Kind, Section};
 use crate::experiment::preset::{Preset, PresetError, TemplateFile};
 
@@ -10,10 +10,16 @@ use crate::experiment::preset::{Preset, PresetError, TemplateFile};
 #[derive(Default)]
 pub struct ParamsView;
 
+impl WorkbenchView for ParamsView {
+    fn ui(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        show(wb, ui);
+    }
+}
+
 /// Shows the view: one status line that is always there (so an error never moves the fields), then the
 /// table, every value out of range flagged in its own row at once.
-pub fn ui(app: &mut App, ui: &mut egui::Ui) {
-    let problems = app.preset.problems("preset");
+fn show(wb: &mut Workbench, ui: &mut egui::Ui) {
+    let problems = wb.preset.problems("preset");
     let refused: Vec<&str> = problems
         .iter()
         .filter_map(|e| match e {
@@ -22,8 +28,8 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
         })
         .collect();
     let mut edited = false;
-    let locked = app.preset_text_unreadable();
-    status_line(ui, &refused, app.preset_error.as_ref());
+    let locked = wb.preset_text_unreadable();
+    status_line(ui, &refused, wb.preset_error.as_ref());
     egui::ScrollArea::vertical().show(ui, |ui| {
         if locked {
             // Editing the table would write the last readable preset over the text being fixed.
@@ -40,18 +46,18 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
                 .striped(true)
                 .show(ui, |ui| {
                     if section == Section::Contact {
-                        edited |= choices(ui, &mut app.preset);
+                        edited |= choices(ui, &mut wb.preset);
                     }
                     for field in FIELDS.iter().filter(|f| f.section == section) {
                         let bad = refused.contains(&field.key);
-                        edited |= field_row(ui, &mut app.preset, field, bad);
+                        edited |= field_row(ui, &mut wb.preset, field, bad);
                     }
                 });
         }
         ui.heading("Clump template");
         match TemplateFile::find(
-            &app.preset.particles.template,
-            app.state
+            &wb.preset.particles.template,
+            wb.state
                 .preset_path
                 .as_deref()
                 .and_then(std::path::Path::parent),
@@ -62,8 +68,8 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
                     t.name,
                     t.spheres.len(),
                     t.reference_size_m * 1e3,
-                    app.preset.particles.size_min_m * 1e3,
-                    app.preset.particles.size_max_m * 1e3
+                    wb.preset.particles.size_min_m * 1e3,
+                    wb.preset.particles.size_max_m * 1e3
                 ));
                 template_picture(ui, &t);
             }
@@ -74,7 +80,7 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
         });
     });
     if edited {
-        app.preset_edited();
+        wb.preset_edited();
     }
 }
 

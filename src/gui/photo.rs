@@ -6,6 +6,7 @@ use eframe::egui;
 
 use super::labelled_drag;
 use super::path_field::{PathField, Purpose};
+use super::workbench::{Workbench, WorkbenchView};
 use crate::imaging::overlay;
 use crate::imaging::photo::{PhotoMeasurement, PhotoOptions, decode_gray, load_gray, measure_gray};
 use crate::imaging::profile::Frame;
@@ -87,7 +88,7 @@ impl PhotoView {
     }
 
     /// Shows the view.
-    pub fn ui(&mut self, ui: &mut egui::Ui) {
+    fn show(&mut self, ui: &mut egui::Ui) {
         if let Some(p) = self.open_field.ui(
             ui,
             "photo",
@@ -178,5 +179,11 @@ impl PhotoView {
             let w = ui.available_width().min(size.x);
             ui.image((t.id(), egui::vec2(w, w * size.y / size.x)));
         }
+    }
+}
+
+impl WorkbenchView for PhotoView {
+    fn ui(&mut self, ui: &mut egui::Ui, _wb: &mut Workbench) {
+        self.show(ui);
     }
 }

@@ -4,8 +4,9 @@ use std::path::PathBuf;
 
 use eframe::egui;
 
-use super::app::{App, DEMO_NAME, DEMO_PRESET, Origin, PAPER_NAME, PAPER_PRESET};
+use super::app::{DEMO_NAME, DEMO_PRESET, Origin, PAPER_NAME, PAPER_PRESET};
 use super::path_field::{PathField, Purpose};
+use super::workbench::{Workbench, WorkbenchView};
 
 /// State of the view.
 #[derive(Default)]
@@ -18,66 +19,67 @@ pub struct PresetsView {
     pub save_field: PathField,
 }
 
-fn remember(app: &mut App, path: &PathBuf) {
-    app.state.recent.retain(|p| p != path);
-    app.state.recent.insert(0, path.clone());
-    app.state.recent.truncate(10);
-}
-
 /// A typed path made absolute against the folder the app was started in, so that a recent file opens
 /// from wherever the app starts next and a message says where a file went.
 fn absolute(path: PathBuf) -> PathBuf {
     std::path::absolute(&path).unwrap_or(path)
 }
 
-/// Opens a preset file.
-pub fn open_file(app: &mut App, path: PathBuf) {
-    let path = absolute(path);
-    match std::fs::read_to_string(&path) {
-        Ok(text) => {
-            remember(app, &path);
-            app.open_preset(text, Origin::File(path));
+impl PresetsView {
+    /// Opens a preset file (asking first when the preset has unsaved edits).
+    pub fn open_file(&mut self, wb: &mut Workbench, path: PathBuf) {
+        let path = absolute(path);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => {
+                wb.remember(&path);
+                wb.open_preset(text, Origin::File(path), Vec::new());
+            }
+            Err(e) => self.message = Some(format!("{}: {e}", path.display())),
         }
-        Err(e) => app.presets.message = Some(format!("{}: {e}", path.display())),
+    }
+
+    /// Saves the preset to `path` atomically.
+    fn save_to(&mut self, wb: &mut Workbench, path: PathBuf) {
+        let path = absolute(path);
+        match crate::fsutil::atomic_write(&path, wb.state.preset_text.as_bytes()) {
+            Ok(()) => {
+                self.message = Some(format!("saved {}", path.display()));
+                wb.remember(&path);
+                wb.state.preset_path = Some(path);
+                wb.state.dirty = false;
+            }
+            Err(e) => self.message = Some(format!("{}: {e}", path.display())),
+        }
     }
 }
 
-/// Saves the preset to `path` atomically.
-pub fn save_to(app: &mut App, path: PathBuf) {
-    let path = absolute(path);
-    match crate::fsutil::atomic_write(&path, app.state.preset_text.as_bytes()) {
-        Ok(()) => {
-            app.presets.message = Some(format!("saved {}", path.display()));
-            remember(app, &path);
-            app.state.preset_path = Some(path);
-            app.state.dirty = false;
-        }
-        Err(e) => app.presets.message = Some(format!("{}: {e}", path.display())),
+impl WorkbenchView for PresetsView {
+    fn ui(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        show(self, wb, ui);
     }
 }
 
 /// Shows the view.
-pub fn ui(app: &mut App, ui: &mut egui::Ui) {
-    if let Some(p) = app.presets.open_field.ui(
+fn show(view: &mut PresetsView, wb: &mut Workbench, ui: &mut egui::Ui) {
+    if let Some(p) = view.open_field.ui(
         ui,
         "preset file",
         "Open preset",
         ("TOML", &["toml"]),
         Purpose::Open,
     ) {
-        open_file(app, p);
+        view.open_file(wb, p);
     }
-    let can_save = app.preset_error.is_none();
+    let can_save = wb.preset_error.is_none();
     // The row stays where it is when the preset is refused, and says why it does not save.
     if let Some(p) =
-        app.presets
-            .save_field
+        view.save_field
             .ui(ui, "save as", "Save as", ("TOML", &["toml"]), Purpose::Save)
     {
-        match &app.preset_error {
-            None => save_to(app, p),
+        match &wb.preset_error {
+            None => view.save_to(wb, p),
             Some(e) => {
-                app.presets.message = Some(format!("not saved: fix the preset first ({e})"));
+                view.message = Some(format!("not saved: fix the preset first ({e})"));
             }
         }
     }
@@ -87,10 +89,10 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
             .on_disabled_hover_text("fix the flagged value first")
             .clicked()
         {
-            match app.state.preset_path.clone() {
-                Some(p) => save_to(app, p),
+            match wb.state.preset_path.clone() {
+                Some(p) => view.save_to(wb, p),
                 None => {
-                    app.presets.message =
+                    view.message =
                         Some("a built-in preset has no file yet: give one under “save as”".into());
                 }
             }
@@ -100,34 +102,42 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
             .on_hover_text("paper-anthracite.toml: Table 1, the calibrated friction, 0.01 m/s")
             .clicked()
         {
-            app.open_preset(PAPER_PRESET.to_string(), Origin::BuiltIn(PAPER_NAME));
+            wb.open_preset(
+                PAPER_PRESET.to_string(),
+                Origin::BuiltIn(PAPER_NAME),
+                Vec::new(),
+            );
         }
         if ui
             .button("Demo preset")
             .on_hover_text("demo-fast.toml: soft coal, fast lift, a run in seconds")
             .clicked()
         {
-            app.open_preset(DEMO_PRESET.to_string(), Origin::BuiltIn(DEMO_NAME));
+            wb.open_preset(
+                DEMO_PRESET.to_string(),
+                Origin::BuiltIn(DEMO_NAME),
+                Vec::new(),
+            );
         }
     });
-    if let Some(m) = &app.presets.message {
+    if let Some(m) = &view.message {
         ui.label(m);
     }
     ui.heading("Recent files");
-    let recent = app.state.recent.clone();
+    let recent = wb.state.recent.clone();
     for p in recent {
         if ui.link(p.display().to_string()).clicked() {
-            open_file(app, p);
+            view.open_file(wb, p);
         }
     }
     let heading = ui.heading("Preset text");
     // One status line whether the text is valid or not, so the editor below never moves as you type;
     // the editor's id is fixed too, so a line appearing above it cannot take its focus (and a keystroke).
-    match &app.preset_error {
+    match &wb.preset_error {
         Some(e) => ui.colored_label(ui.visuals().error_fg_color, e.to_string()),
         None => ui.label(egui::RichText::new("valid preset").weak()),
     };
-    let mut text = app.state.preset_text.clone();
+    let mut text = wb.state.preset_text.clone();
     let resp = egui::ScrollArea::vertical()
         .id_salt("preset-text-scroll")
         .show(ui, |ui| {
@@ -141,7 +151,7 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
         })
         .inner;
     if resp.changed() {
-        app.set_preset_text(text);
-        app.state.dirty = true;
+        wb.set_preset_text(text);
+        wb.state.dirty = true;
     }
 }

@@ -10,7 +10,9 @@ use super::path_field::{PathField, Purpose};
 use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 use super::scene::{self, Camera, ColourBy, SceneCache};
-use crate::experiment::formats::recording::{Frame, Header, Recording};
+use super::shown_lift::ShownLift;
+use super::workbench::{Workbench, WorkbenchView};
+use crate::experiment::formats::recording::Recording;
 use crate::experiment::heap::{HeapImaging, apex_profile, frame_spheres};
 use crate::experiment::lift::{FrameEvent, LiftOptions, Phase, Progress};
 use crate::experiment::preset::LoadedPreset;
@@ -32,14 +34,6 @@ pub struct RunView {
     job: Option<Job<RunEvent>>,
     /// The recording to open.
     pub recording_field: PathField,
-    /// Recording header.
-    pub header: Option<Header>,
-    /// Frames received or loaded.
-    pub frames: Vec<Frame>,
-    /// The frame shown.
-    pub frame: usize,
-    /// Follow the newest frame while running.
-    pub follow: bool,
     playing: bool,
     speed: f32,
     play_clock: f64,
@@ -87,10 +81,6 @@ impl Default for RunView {
         Self {
             job: None,
             recording_field: PathField::default(),
-            header: None,
-            frames: Vec::new(),
-            frame: 0,
-            follow: true,
             playing: false,
             speed: 1.0,
             play_clock: 0.0,
@@ -111,13 +101,16 @@ impl Default for RunView {
 }
 
 impl RunView {
-    /// Starts a lift of `preset` on a worker thread (one simulation thread, so the UI keeps a core).
-    pub fn start(&mut self, preset: &LoadedPreset, ctx: Option<egui::Context>) {
+    /// Starts a lift of `preset` on a worker thread (one simulation thread, so the UI keeps a core),
+    /// shown in `lift` as its frames come.
+    pub fn start(
+        &mut self,
+        preset: &LoadedPreset,
+        lift: &mut ShownLift,
+        ctx: Option<egui::Context>,
+    ) {
         self.cancel();
-        self.header = None;
-        self.frames.clear();
-        self.frame = 0;
-        self.follow = true;
+        lift.clear();
         self.result = None;
         self.progress = None;
         self.opened = None;
@@ -178,22 +171,17 @@ impl RunView {
         self.job.as_ref().is_some_and(Job::running)
     }
 
-    /// Takes the job's events.
-    pub fn poll(&mut self) {
+    /// Takes the job's events into the view and the shown lift.
+    fn take_events(&mut self, lift: &mut ShownLift) {
         let Some(job) = &self.job else { return };
         for e in job.drain() {
             match e {
                 RunEvent::Progress(p) => self.progress = Some(p),
-                RunEvent::Frame(FrameEvent::Header(h)) => self.header = Some(h),
-                RunEvent::Frame(FrameEvent::Frame(f)) => {
-                    self.frames.push(f);
-                    if self.follow {
-                        self.frame = self.frames.len() - 1;
-                    }
-                }
+                RunEvent::Frame(FrameEvent::Header(h)) => lift.header = Some(h),
+                RunEvent::Frame(FrameEvent::Frame(f)) => lift.push(f),
                 RunEvent::Done(r) => {
                     if let (Ok(r), Some(of)) = (r.as_ref(), self.running_of.take()) {
-                        let profile = match (&self.header, self.frames.last()) {
+                        let profile = match (&lift.header, lift.frames.last()) {
                             (Some(h), Some(f)) => apex_profile(
                                 &frame_spheres(f, h),
                                 View::X,
@@ -219,20 +207,13 @@ impl RunView {
         }
     }
 
-    /// Shows the last frame.
-    pub fn select_last_frame(&mut self) {
-        self.frame = self.frames.len().saturating_sub(1);
-    }
-
-    /// Opens a recording file.
-    pub fn open(&mut self, path: PathBuf) -> Result<(), String> {
+    /// Opens a recording file into `lift` (a running lift is stopped); a file that cannot be read
+    /// leaves both as they were and says why.
+    pub fn open(&mut self, path: PathBuf, lift: &mut ShownLift) -> Result<(), String> {
         let rec = Recording::read(&path).map_err(|e| e.to_string())?;
         self.cancel();
         self.job = None;
-        self.header = Some(rec.header);
-        self.frames = rec.frames;
-        self.select_last_frame();
-        self.follow = false;
+        lift.load(rec.header, rec.frames);
         self.result = None;
         self.opened = Some(path);
         Ok(())
@@ -268,14 +249,10 @@ impl RunView {
         }
     }
 
-    /// Shows the view.
-    /// `preset` is the app's preset, or why it cannot run (the invalid field and its range).
-    pub fn ui(
-        &mut self,
-        ui: &mut egui::Ui,
-        preset: &Result<LoadedPreset, String>,
-        ctx: Option<egui::Context>,
-    ) {
+    /// Shows the view over the app's preset (or why it cannot run) and the shown lift.
+    fn show(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        let preset = wb.runnable_preset();
+        let lift = &mut wb.lift;
         ui.horizontal(|ui| {
             if self.running() {
                 if ui
@@ -290,9 +267,9 @@ impl RunView {
                 "Run lift",
                 "simulate the bottomless-cylinder lift of the current preset",
                 true,
-                preset,
+                &preset,
             ) {
-                self.start(p, ctx);
+                self.start(p, lift, wb.repaint.clone());
             }
             ui.separator();
             ui.label("colour by");
@@ -325,7 +302,7 @@ impl RunView {
             "Open recording",
             ("Repose recording", &["rpr"]),
             Purpose::Open,
-        ) && let Err(e) = self.open(path)
+        ) && let Err(e) = self.open(path, lift)
         {
             self.result = Some(Err(e));
         }
@@ -363,8 +340,8 @@ impl RunView {
             ui.colored_label(ui.visuals().error_fg_color, e);
         }
         self.finished_runs_ui(ui);
-        self.timeline_ui(ui);
-        let (Some(header), Some(frame)) = (&self.header, self.frames.get(self.frame)) else {
+        self.timeline_ui(ui, lift);
+        let (Some(header), Some(frame)) = (&lift.header, lift.frames.get(lift.frame)) else {
             ui.label("Run a lift or open a recording to see it here.");
             return;
         };
@@ -396,7 +373,7 @@ impl RunView {
                 ui.label(m);
             }
         });
-        let previous = self.frame.checked_sub(1).and_then(|k| self.frames.get(k));
+        let previous = lift.frame.checked_sub(1).and_then(|k| lift.frames.get(k));
         scene::show(
             ui,
             header,
@@ -490,8 +467,8 @@ impl RunView {
         });
     }
 
-    fn timeline_ui(&mut self, ui: &mut egui::Ui) {
-        let n = self.frames.len();
+    fn timeline_ui(&mut self, ui: &mut egui::Ui, lift: &mut ShownLift) {
+        let n = lift.frames.len();
         if n == 0 {
             return;
         }
@@ -508,34 +485,34 @@ impl RunView {
                 )
             });
             if home {
-                self.frame = 0;
-                self.follow = false;
+                lift.frame = 0;
+                lift.follow = false;
             }
             if end {
-                self.frame = n - 1;
+                lift.frame = n - 1;
             }
             if space {
                 self.playing = !self.playing;
             }
             if left {
-                self.frame = self.frame.saturating_sub(1);
-                self.follow = false;
+                lift.frame = lift.frame.saturating_sub(1);
+                lift.follow = false;
             }
             if right {
-                self.frame = (self.frame + 1).min(n - 1);
+                lift.frame = (lift.frame + 1).min(n - 1);
             }
         }
         if self.playing {
             let dt = f64::from(ui.input(|i| i.stable_dt).min(0.1));
             self.play_clock += dt * f64::from(self.speed);
-            let t_now = self.frames[self.frame].time_s;
-            while self.frame + 1 < n
-                && self.frames[self.frame + 1].time_s <= t_now + self.play_clock
+            let t_now = lift.frames[lift.frame].time_s;
+            while lift.frame + 1 < n
+                && lift.frames[lift.frame + 1].time_s <= t_now + self.play_clock
             {
-                self.frame += 1;
+                lift.frame += 1;
                 self.play_clock = 0.0;
             }
-            if self.frame + 1 >= n && !self.running() {
+            if lift.frame + 1 >= n && !self.running() {
                 self.playing = false;
             }
             ui.ctx().request_repaint();
@@ -547,7 +524,7 @@ impl RunView {
                 .clicked()
             {
                 self.playing = !self.playing;
-                self.follow = false;
+                lift.follow = false;
             }
             let l = ui.label("speed");
             egui::ComboBox::from_id_salt("speed")
@@ -560,18 +537,18 @@ impl RunView {
                 .response
                 .labelled_by(l.id);
             let l = ui.label("frame");
-            let mut k = self.frame;
+            let mut k = lift.frame;
             let slider = ui
                 .add(egui::Slider::new(&mut k, 0..=n - 1).text(format!(
                     "t = {:.3} s",
-                    self.frames[self.frame.min(n - 1)].time_s
+                    lift.frames[lift.frame.min(n - 1)].time_s
                 )))
                 .labelled_by(l.id);
             if slider.changed() {
-                self.frame = k;
-                self.follow = k + 1 == n;
+                lift.frame = k;
+                lift.follow = k + 1 == n;
             }
-            ui.checkbox(&mut self.follow, "follow newest");
+            ui.checkbox(&mut lift.follow, "follow newest");
         });
         // Phase marks under the slider.
         let (resp, painter) = ui.allocate_painter(
@@ -579,8 +556,8 @@ impl RunView {
             egui::Sense::click_and_drag(),
         );
         let rect = resp.rect;
-        let t0 = self.frames[0].time_s;
-        let t1 = self.frames[n - 1].time_s.max(t0 + 1e-9);
+        let t0 = lift.frames[0].time_s;
+        let t1 = lift.frames[n - 1].time_s.max(t0 + 1e-9);
         let colours = [
             egui::Color32::from_rgb(90, 120, 200),
             egui::Color32::from_rgb(120, 120, 120),
@@ -590,14 +567,14 @@ impl RunView {
         let x_of = |t: f64| rect.left() + rect.width() * ((t - t0) / (t1 - t0)) as f32;
         let mut k = 0;
         while k < n {
-            let phase = self.frames[k].phase;
+            let phase = lift.frames[k].phase;
             let start = k;
-            while k < n && self.frames[k].phase == phase {
+            while k < n && lift.frames[k].phase == phase {
                 k += 1;
             }
             let r = egui::Rect::from_min_max(
-                egui::pos2(x_of(self.frames[start].time_s), rect.top()),
-                egui::pos2(x_of(self.frames[k - 1].time_s), rect.bottom()),
+                egui::pos2(x_of(lift.frames[start].time_s), rect.top()),
+                egui::pos2(x_of(lift.frames[k - 1].time_s), rect.bottom()),
             );
             painter.rect_filled(r, 0.0, colours[phase as usize % 4]);
             let name = Phase::from_code(phase).map_or("?", Phase::name);
@@ -621,7 +598,7 @@ impl RunView {
                 }
             }
         }
-        let x = x_of(self.frames[self.frame].time_s);
+        let x = x_of(lift.frames[lift.frame].time_s);
         painter.line_segment(
             [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
             egui::Stroke::new(2.0, egui::Color32::WHITE),
@@ -629,8 +606,18 @@ impl RunView {
         if let Some(pos) = resp.interact_pointer_pos() {
             let t =
                 t0 + (t1 - t0) * f64::from(((pos.x - rect.left()) / rect.width()).clamp(0.0, 1.0));
-            self.frame = self.frames.partition_point(|f| f.time_s < t).min(n - 1);
-            self.follow = false;
+            lift.frame = lift.frames.partition_point(|f| f.time_s < t).min(n - 1);
+            lift.follow = false;
         }
+    }
+}
+
+impl WorkbenchView for RunView {
+    fn poll(&mut self, wb: &mut Workbench) {
+        self.take_events(&mut wb.lift);
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        self.show(ui, wb);
     }
 }

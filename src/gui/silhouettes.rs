@@ -8,7 +8,8 @@ use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, Points, VLine};
 use super::labelled_drag;
 use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
-use super::run_view::RunView;
+use super::shown_lift::ShownLift;
+use super::workbench::{Workbench, WorkbenchView};
 use crate::experiment::formats::recording::{Frame, Header};
 use crate::experiment::frame_series::FrameSeries;
 use crate::experiment::heap::{
@@ -110,38 +111,38 @@ impl SilhouettesView {
     }
 
     /// The frame selector: a slider over the recording's frames, the shown frame's time and phase.
-    fn frame_selector_ui(&mut self, ui: &mut egui::Ui, run: &mut RunView) {
-        let n = run.frames.len();
-        if let Some(header) = &run.header {
+    fn frame_selector_ui(&mut self, ui: &mut egui::Ui, lift: &mut ShownLift) {
+        let n = lift.frames.len();
+        if let Some(header) = &lift.header {
             // Frames only arrive at the end while a lift runs; other frames (a new lift, another
             // recording) start the series and the measured angles again.
             let k = self.series.len();
             let same = k <= n
                 && (k == 0
-                    || run.frames[k - 1].time_s.to_bits() == self.series.time_s[k - 1].to_bits());
+                    || lift.frames[k - 1].time_s.to_bits() == self.series.time_s[k - 1].to_bits());
             if !same {
                 self.series = FrameSeries::default();
                 self.measured.clear();
             }
-            self.series.extend(header, &run.frames);
+            self.series.extend(header, &lift.frames);
         }
         ui.horizontal(|ui| {
             let l = ui.label("frame");
-            let mut k = run.frame;
+            let mut k = lift.frame;
             if ui
                 .add(egui::Slider::new(&mut k, 0..=n - 1))
                 .labelled_by(l.id)
                 .changed()
             {
-                run.frame = k;
-                run.follow = false;
+                lift.frame = k;
+                lift.follow = false;
             }
-            if let Some(f) = run.frames.get(run.frame) {
+            if let Some(f) = lift.frames.get(lift.frame) {
                 let phase = Phase::from_code(f.phase).map_or("?", Phase::name);
                 ui.label(format!("t = {:.2} s, {phase}", f.time_s));
             }
             if ui.button("last").clicked() {
-                run.select_last_frame();
+                lift.select_last_frame();
             }
         });
     }
@@ -230,9 +231,9 @@ impl SilhouettesView {
 
     /// Shows the view: the band and the frame on top; the two pictures, the result, fitted to the space
     /// left at any window size and zoom (never scrolled); the numbers and plots in a panel beside them.
-    pub fn ui(&mut self, ui: &mut egui::Ui, run: &mut RunView) {
+    fn show(&mut self, ui: &mut egui::Ui, lift: &mut ShownLift) {
         // "Band of the run" shows the run's rule in the fields, so ticking it again leaves nothing stale.
-        self.run_band = run
+        self.run_band = lift
             .header
             .as_ref()
             .map(|h| HeapImaging::of_recording(h).band);
@@ -267,15 +268,15 @@ impl SilhouettesView {
         }
         self.picture_rects.clear();
         self.band_lines_y.clear();
-        if run.frames.is_empty() {
+        if lift.frames.is_empty() {
             ui.label("No frame yet: run a lift or open a recording in the Run view.");
             return;
         }
-        self.frame_selector_ui(ui, run);
-        let (Some(header), Some(frame)) = (&run.header, run.frames.get(run.frame)) else {
+        self.frame_selector_ui(ui, lift);
+        let (Some(header), Some(frame)) = (&lift.header, lift.frames.get(lift.frame)) else {
             return;
         };
-        self.measure_shown_frame(ui.ctx(), run.frame, run.frames.len(), header, frame);
+        self.measure_shown_frame(ui.ctx(), lift.frame, lift.frames.len(), header, frame);
         let now = frame.time_s;
         if let (Ok(a), Some(g)) = (&self.angles, &self.summary)
             && !a.is_empty()
@@ -627,4 +628,10 @@ fn azimuth_plot(ui: &mut egui::Ui, g: &HeapAngles, exports: &ExportMessage) {
             csv
         },
     );
+}
+
+impl WorkbenchView for SilhouettesView {
+    fn ui(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        self.show(ui, &mut wb.lift);
+    }
 }

@@ -2,7 +2,8 @@
 
 use eframe::egui;
 
-use super::app::{App, DEMO_NAME, DEMO_PRESET, Origin, View};
+use super::app::{DEMO_NAME, DEMO_PRESET, Origin, View};
+use super::workbench::{Command, Workbench, WorkbenchView};
 
 /// What each tab is for, in tab order after this one.
 const TABS: [(&str, &str); 8] = [
@@ -52,8 +53,18 @@ const KEYS: [(&str, &str); 5] = [
     ),
 ];
 
+/// The first view: what the app does, a first lift, the tabs and the keys.
+#[derive(Default)]
+pub struct StartView;
+
+impl WorkbenchView for StartView {
+    fn ui(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        show(wb, ui);
+    }
+}
+
 /// Shows the view.
-pub fn ui(app: &mut App, ui: &mut egui::Ui) {
+fn show(wb: &mut Workbench, ui: &mut egui::Ui) {
     ui.heading("Start here");
     ui.label(
         "Repose calibrates the rolling friction of a bulk material from an angle-of-repose test: it \
@@ -66,19 +77,18 @@ pub fn ui(app: &mut App, ui: &mut egui::Ui) {
         .on_hover_text("loads the built-in demo preset, opens Run and starts its lift")
         .clicked()
     {
-        app.open_preset(DEMO_PRESET.to_string(), Origin::BuiltIn(DEMO_NAME));
-        if !app.state.dirty {
-            if let Ok(p) = app.runnable_preset() {
-                app.run.start(&p, app.ctx.clone());
-            }
-            app.state.view = View::Run;
-        }
+        // With unsaved edits the app asks first, and runs the lift once they are discarded.
+        wb.open_preset(
+            DEMO_PRESET.to_string(),
+            Origin::BuiltIn(DEMO_NAME),
+            vec![Command::StartLift, Command::Show(View::Run)],
+        );
     }
     ui.label(format!(
         "The preset in the app now: {}. The paper preset runs the full 330-clump lift at 0.01 m/s, a few \
          minutes. One heap's angle scatters by a few degrees, so compare parameter sets with replicates \
          (Design, Validate).",
-        app.preset_name()
+        wb.preset_name()
     ));
     ui.add_space(8.0);
     egui::Grid::new("tabs-help").striped(true).show(ui, |ui| {

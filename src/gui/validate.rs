@@ -6,10 +6,10 @@ use egui_plot::{GridMark, Legend, Line, Plot, Points};
 use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 
-use super::app::AppState;
+use super::app::DEMO_NAME;
 use super::jobs::Job;
+use super::workbench::{Workbench, WorkbenchView};
 use crate::doe::friction::spread;
-use crate::experiment::preset::LoadedPreset;
 use crate::experiment::replicates::{ReplicateEvent, ReplicateRun};
 use crate::experiment::validation::{
     ValidationReport, ValidationRequest, parse_angles, report, validate,
@@ -33,7 +33,7 @@ pub struct ValidateView {
 
 impl ValidateView {
     /// Takes replicate results.
-    pub fn poll(&mut self) {
+    fn take_results(&mut self) {
         if let Some(job) = &self.job {
             for r in job.drain() {
                 match r {
@@ -53,13 +53,16 @@ impl ValidateView {
     }
 
     /// Shows the view.
-    pub fn ui(
-        &mut self,
-        ui: &mut egui::Ui,
-        state: &mut AppState,
-        preset: &Result<LoadedPreset, String>,
-        ctx: Option<egui::Context>,
-    ) {
+    fn show(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        let preset = wb.runnable_preset();
+        let ctx = wb.repaint.clone();
+        let state = &mut wb.state;
+        if state.preset_path.is_none() && state.preset_name == DEMO_NAME {
+            ui.colored_label(
+                ui.visuals().warn_fg_color,
+                "The demo preset (soft coal, a fast fill and lift) shows the method in seconds; it is not calibrated against the real test, so its error against the measured angles says nothing about a calibration. Use the paper preset, or your own, to validate.",
+            );
+        }
         ui.horizontal(|ui| {
             let l = ui.label("measured angles (°)");
             ui.add(egui::TextEdit::singleline(&mut state.measured_angles).desired_width(200.0))
@@ -73,7 +76,7 @@ impl ValidateView {
                 "Run replicates",
                 "lifts of the current preset on common seeds, against the measured angles",
                 !running,
-                preset,
+                &preset,
             );
             if running
                 && ui
@@ -218,5 +221,15 @@ fn report_lines(ui: &mut egui::Ui, r: &ValidationReport) {
             n.replicates_needed,
             n.half_width_deg
         ));
+    }
+}
+
+impl WorkbenchView for ValidateView {
+    fn poll(&mut self, _wb: &mut Workbench) {
+        self.take_results();
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        self.show(ui, wb);
     }
 }

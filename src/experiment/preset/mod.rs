@@ -19,7 +19,7 @@ use crate::experiment::preset::fields::{ContactVariant, FIELDS, LeverArmChoice, 
 use crate::imaging::FitBand;
 
 /// A refusal of a preset, a template or an override.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PresetError {
     /// The file cannot be read.
     #[error("{file}: cannot read: {message}")]

@@ -139,7 +139,7 @@ impl DesignView {
         self.analysis = Some(analysis.map_err(|e| e.to_string()));
         if self.solved_value != previous {
             // "Applied …" spoke of the solution before this one.
-            self.apply_message = None;
+            self.applied = None;
         }
     }
 
@@ -306,11 +306,13 @@ impl DesignView {
         Self::points_ui(ui, &a, &names);
     }
 
-    pub(super) fn solve_ui(&mut self, ui: &mut egui::Ui) {
-        let Some(d) = self.design.clone() else { return };
+    /// The inverse solve's inputs and answer; returns the preset values to apply when Apply was clicked.
+    pub(super) fn solve_ui(&mut self, ui: &mut egui::Ui) -> Option<Vec<(String, f64)>> {
+        let d = self.design.clone()?;
         let Some(Ok(a)) = self.analysis.clone() else {
-            return;
+            return None;
         };
+        let mut apply = None;
         ui.heading("Inverse solve");
         ui.horizontal(|ui| {
             let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
@@ -385,12 +387,12 @@ impl DesignView {
                             .on_hover_text(format!("set {}", what.join(", ")))
                             .clicked()
                         {
-                            self.pending_apply = Some(sets.clone());
+                            apply = Some(sets.clone());
                         }
                     }
                 });
-                if let Some(m) = &self.apply_message {
-                    ui.label(m);
+                if let Some(a) = &self.applied {
+                    a.show(ui);
                 }
             }
             Some(Err(e)) => {
@@ -402,6 +404,7 @@ impl DesignView {
             self.surface_ui(ui, &a, &d);
         }
         self.effects_ui(ui, &a, &d);
+        apply
     }
 
     /// The main effects (mean angle at each level of each factor, ± the SD of its runs) and the residuals

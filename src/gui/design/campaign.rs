@@ -10,7 +10,7 @@ impl DesignView {
     }
 
     /// Takes the campaign's events.
-    pub fn poll(&mut self) {
+    pub(super) fn take_events(&mut self) {
         let Some(job) = &self.job else { return };
         let mut changed = false;
         for e in job.drain() {

@@ -11,10 +11,12 @@ use egui_plot::{
     HLine, HoverPosition, Legend, Line, MarkerShape, Plot, PlotImage, PlotPoint, Points,
 };
 
+use super::app::View;
 use super::jobs::Job;
 use super::path_field::{PathField, Purpose};
 use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
+use super::workbench::{Applied, Command, Workbench, WorkbenchView};
 use crate::doe::analysis::{Analysis, Dataset, RunLabels};
 use crate::doe::calibrate::{Request, SolveFor, Target, analyse, solve_into};
 use crate::doe::design::DesignFile;
@@ -82,10 +84,8 @@ pub struct DesignView {
     pub block_replicates: bool,
     /// The solved point as preset values (dotted key, value), when the solve succeeded.
     pub solved_sets: Option<Vec<(String, f64)>>,
-    /// Preset values the user asked to apply; the app takes them.
-    pub pending_apply: Option<Vec<(String, f64)>>,
-    /// What the last apply did.
-    pub apply_message: Option<String>,
+    /// What the last Apply did.
+    pub applied: Option<Applied>,
     /// What the last plot export did.
     exports: ExportMessage,
     job: Option<Job<DesignEvent>>,
@@ -116,8 +116,7 @@ impl DesignView {
             target_tests: 1,
             block_replicates: false,
             solved_sets: None,
-            pending_apply: None,
-            apply_message: None,
+            applied: None,
             exports: ExportMessage::default(),
             job: None,
             out: default_campaign_dir(),
@@ -156,14 +155,11 @@ impl DesignView {
 
     /// Shows the view.
     /// `preset` is the app's preset that a campaign runs (or why it cannot), `preset_name` its name.
-    pub fn ui(
-        &mut self,
-        ui: &mut egui::Ui,
-        design_text: &mut String,
-        preset: &Result<LoadedPreset, String>,
-        preset_name: &str,
-        ctx: Option<egui::Context>,
-    ) {
+    fn show(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        let (preset, preset_name) = (wb.runnable_preset(), wb.preset_name());
+        let ctx = wb.repaint.clone();
+        let design_text = &mut wb.state.design_text;
+        let mut apply = None;
         egui::ScrollArea::vertical().show(ui, |ui| {
             self.factors_ui(ui, design_text);
             ui.horizontal(|ui| {
@@ -200,7 +196,7 @@ impl DesignView {
                         self.out.display()
                     ),
                     self.design.is_some(),
-                    preset,
+                    &preset,
                 ) {
                     self.start(design_text, p, ctx);
                 }
@@ -258,9 +254,15 @@ impl DesignView {
             }
             ui.columns(2, |cols| {
                 self.results_ui(&mut cols[0]);
-                self.solve_ui(&mut cols[1]);
+                apply = self.solve_ui(&mut cols[1]);
             });
         });
+        if let Some(sets) = apply {
+            wb.send(Command::ApplyToPreset {
+                from: View::Design,
+                sets,
+            });
+        }
     }
 
     fn factors_ui(&mut self, ui: &mut egui::Ui, design_text: &mut String) {
@@ -351,4 +353,18 @@ fn default_campaign_dir() -> PathBuf {
     eframe::storage_dir("Repose")
         .unwrap_or_else(std::env::temp_dir)
         .join("campaign")
+}
+
+impl WorkbenchView for DesignView {
+    fn poll(&mut self, _wb: &mut Workbench) {
+        self.take_events();
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, wb: &mut Workbench) {
+        self.show(ui, wb);
+    }
+
+    fn applied(&mut self, answer: Applied) {
+        self.applied = Some(answer);
+    }
 }
