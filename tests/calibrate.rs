@@ -7,9 +7,10 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use repose::doe::sequential::{Decision, Observation, Settings, StopReason, decide};
 use repose::experiment::calibration::{
-    CalibrationEvent, HeapOutcome, HeapSimulator, Report, RunOptions, run_calibration,
+    CalibrationEvent, HeapSimulator, Report, RunOptions, run_calibration,
 };
 use repose::experiment::campaign::run_seed;
+use repose::experiment::run::{HeapOutcome, HeapSummary};
 use repose::rng::SeededRng;
 
 /// θ(x) = `truth(x)` + N(0, σ²), the noise drawn from the seed and x alone.
@@ -58,12 +59,14 @@ impl HeapSimulator for Synthetic {
         }
         let angle = (self.truth)(x) + self.sigma_deg * gaussian(seed, x);
         Ok(HeapOutcome {
-            angle_deg: angle,
-            flank_sd_deg: 3.0,
+            summary: HeapSummary {
+                angle_deg: angle,
+                flank_sd_deg: 3.0,
+                paper_views_angle_deg: angle,
+                paper_flanks_deg: vec![angle; 4],
+                final_mean_omega_rad_s: 0.0,
+            },
             flank_count: 16,
-            paper_views_angle_deg: angle,
-            flanks_deg: vec![angle; 4],
-            final_mean_omega_rad_s: 0.0,
         })
     }
 

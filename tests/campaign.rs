@@ -51,7 +51,7 @@ fn full_resume_and_shards_agree() {
     assert_ne!(all[0].seed, all[1].seed);
     assert!(
         all.iter()
-            .all(|r| r.angle_deg.is_finite() && r.flanks_deg.len() == 4)
+            .all(|r| r.heap.angle_deg.is_finite() && r.heap.paper_flanks_deg.len() == 4)
     );
     // Resuming a finished campaign runs nothing and changes nothing.
     let again = run_campaign(&c, &dir.join("a"), 1, 1, true, None, None, &|_| {
@@ -277,7 +277,9 @@ fn replicates_in_parallel_equal_replicates_one_at_a_time() {
     let seeds: std::collections::BTreeSet<u64> = two.iter().map(|r| r.seed).collect();
     assert_eq!(seeds.len(), 3, "each replicate has its own seed");
     let angles = |v: &[repose::experiment::replicates::ReplicateRun]| {
-        v.iter().map(|r| r.angle_deg.to_bits()).collect::<Vec<_>>()
+        v.iter()
+            .map(|r| r.heap.summary.angle_deg.to_bits())
+            .collect::<Vec<_>>()
     };
     assert_eq!(angles(&two), angles(&one));
 }

@@ -286,7 +286,7 @@ fn a_tiny_run_shows_progress_a_result_and_scrubs() {
     // The list of finished runs has it, with its final +X profile to overlay.
     let runs = &h.state().run.finished_runs;
     assert_eq!(runs.len(), 1);
-    assert_eq!(runs[0].angle_deg, result.angle_deg);
+    assert_eq!(runs[0].heap.angle_deg, result.angle_deg);
     assert!(runs[0].profile.as_ref().is_some_and(|p| p.len() > 10));
     // "Save picture" writes the 3D view as a PNG to the typed path.
     let picture = std::env::temp_dir().join(format!("repose-gui-scene-{}.png", std::process::id()));
@@ -487,7 +487,7 @@ fn the_design_campaign_runs_the_loaded_preset_and_stops_when_asked() {
         &mut h,
         Duration::from_secs(120),
         "no run finished",
-        |a| !a.design.rows.is_empty(),
+        |a| !a.design.runs.is_empty(),
         |_| {},
     );
     // The campaign's base preset is the loaded (demo, shrunk) preset, not the design file's.
@@ -505,7 +505,7 @@ fn the_design_campaign_runs_the_loaded_preset_and_stops_when_asked() {
         |_| {},
     );
     h.run_steps(2);
-    let finished = h.state().design.rows.len();
+    let finished = h.state().design.runs.len();
     assert!(finished < 27, "stopped before the end: {finished} runs");
     let message = h
         .state()
@@ -530,7 +530,7 @@ fn the_design_campaign_runs_the_loaded_preset_and_stops_when_asked() {
         &mut h,
         Duration::from_secs(20),
         "the earlier runs are not shown",
-        |a| a.design.rows.len() >= finished,
+        |a| a.design.runs.len() >= finished,
         |_| {},
     );
     h.get_by_label("Stop campaign").click();
@@ -543,7 +543,7 @@ fn the_design_campaign_runs_the_loaded_preset_and_stops_when_asked() {
     );
     h.run_steps(2);
     let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
-    assert_eq!(csv.lines().count(), h.state().design.rows.len() + 1);
+    assert_eq!(csv.lines().count(), h.state().design.runs.len() + 1);
     std::fs::remove_dir_all(&out).ok();
 }
 
@@ -1341,7 +1341,7 @@ fn design_reads_a_real_campaign_on_one_screen() {
         .design
         .load_runs_csv(std::path::Path::new(runs));
     h.run_steps(3);
-    assert_eq!(h.state().design.rows.len(), 81);
+    assert_eq!(h.state().design.runs.len(), 81);
     assert!(h.state().design.applied.is_none(), "stale message");
     let regression = h.get_by_label_contains("Regression: R²");
     assert!(

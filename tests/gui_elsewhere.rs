@@ -46,7 +46,7 @@ fn the_app_runs_a_campaign_when_started_elsewhere() {
         h.state().design.campaign_message
     );
     let start = Instant::now();
-    while h.state().design.rows.is_empty() {
+    while h.state().design.runs.is_empty() {
         assert!(
             start.elapsed() < Duration::from_secs(120),
             "no run finished: {:?}",
@@ -71,5 +71,5 @@ fn the_app_runs_a_campaign_when_started_elsewhere() {
         "a finished run in runs.csv: {runs}"
     );
     assert!(h.state().design.rows_source.starts_with("this campaign"));
-    assert!(h.state().design.rows[0].angle_deg.is_finite());
+    assert!(h.state().design.runs.response[0].is_finite());
 }

@@ -120,6 +120,7 @@ fn blocks_remove_a_shared_shift_per_replicate() {
         factors: vec!["A".into()],
         columns: vec![a],
         response: y,
+        ..Default::default()
     };
     let plain = analyze_blocked(&data, None, 30.0, TermSet::Linear).unwrap();
     let blocked = analyze_blocked(&data, Some(&blocks), 30.0, TermSet::Linear).unwrap();

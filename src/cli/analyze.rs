@@ -86,16 +86,12 @@ pub fn parse_fixes(fix: &[String]) -> Result<BTreeMap<String, f64>, BadInput> {
         .collect()
 }
 
-/// Analyses `data` and solves when asked ([`calibrate`], the app's call too).
-pub fn analysis(
-    data: &Dataset,
-    replicates: Option<&[usize]>,
-    target: f64,
-    model: &ModelArgs,
-) -> anyhow::Result<Analysis> {
+/// Analyses `data` and solves when asked ([`calibrate`], the app's call too); `--block-replicates`
+/// blocks by the runs' own replicate labels.
+pub fn analysis(data: &Dataset, target: f64, model: &ModelArgs) -> anyhow::Result<Analysis> {
     let blocks = if model.block_replicates {
-        Some(replicates.ok_or_else(|| {
-            BadInput("--block-replicates: the runs have no replicate column".into())
+        Some(data.labels.replicate.as_deref().ok_or_else(|| {
+            BadInput("--block-replicates needs a 'replicate' column in the runs".into())
         })?)
     } else {
         None
@@ -230,30 +226,11 @@ pub fn print_analysis(a: &Analysis) {
 pub fn run(a: AnalyzeArgs) -> anyhow::Result<i32> {
     let data = Dataset::from_csv(&a.runs, &a.response, a.factors.as_deref())
         .map_err(|e| BadInput(e.to_string()))?;
-    let replicates = if a.model.block_replicates {
-        Some(replicate_column(&a.runs)?)
-    } else {
-        None
-    };
-    let result = analysis(&data, replicates.as_deref(), a.target, &a.model)?;
+    let result = analysis(&data, a.target, &a.model)?;
     if a.json {
         print_json(&result)?;
     } else {
         print_analysis(&result);
     }
     Ok(0)
-}
-
-/// The `replicate` column of a runs file.
-fn replicate_column(path: &std::path::Path) -> anyhow::Result<Vec<usize>> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| BadInput(format!("{file}: {e}")))?;
-    let labels = repose::doe::analysis::RunLabels::from_csv_text(&text, &file)
-        .map_err(|e| BadInput(e.to_string()))?;
-    labels.replicate.ok_or_else(|| {
-        BadInput(format!(
-            "{file}: --block-replicates needs a 'replicate' column"
-        ))
-        .into()
-    })
 }

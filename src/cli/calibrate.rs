@@ -127,7 +127,7 @@ pub fn run(a: CalibrateArgs) -> anyhow::Result<i32> {
             )
         }
         CalibrationEvent::Finished(r) => {
-            eprintln!("lift {}: {:.2}°", r.run, r.heap.angle_deg)
+            eprintln!("lift {}: {:.2}°", r.run, r.heap.summary.angle_deg)
         }
         CalibrationEvent::Round(f) => eprintln!(
             "after {} lifts ({}): {factor} = {} ± {}",
@@ -138,7 +138,10 @@ pub fn run(a: CalibrateArgs) -> anyhow::Result<i32> {
             f.half_width.map_or("open".into(), |h| format!("{h:.4}"))
         ),
         CalibrationEvent::Validated(r) => {
-            eprintln!("validation heap {}: {:.2}°", r.replicate, r.heap.angle_deg)
+            eprintln!(
+                "validation heap {}: {:.2}°",
+                r.replicate, r.heap.summary.angle_deg
+            )
         }
     })
     .map_err(bad)?;

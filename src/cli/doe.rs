@@ -101,7 +101,7 @@ pub fn run(a: DoeArgs) -> anyhow::Result<i32> {
                     let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     eprintln!(
                         "run {} replicate {}: {:.2}° ({n} finished in this call; {total} in the design)",
-                        r.index, r.replicate, r.angle_deg
+                        r.index, r.replicate, r.heap.angle_deg
                     );
                 }
                 CampaignEvent::Failed { run, message } => eprintln!("{run}: FAILED: {message}"),
@@ -119,13 +119,7 @@ pub fn run(a: DoeArgs) -> anyhow::Result<i32> {
             .map(|f| f.name.clone())
             .collect();
         let data = rows_dataset(&names, &rows);
-        let replicates: Vec<usize> = rows.iter().map(|r| r.replicate).collect();
-        let an = analysis(
-            &data,
-            Some(&replicates),
-            campaign.design.target_angle_deg,
-            &a.model,
-        )?;
+        let an = analysis(&data, campaign.design.target_angle_deg, &a.model)?;
         atomic_write(&out.join("analysis.json"), &serde_json::to_vec_pretty(&an)?)?;
         Some(an)
     } else {
@@ -155,7 +149,10 @@ pub fn run(a: DoeArgs) -> anyhow::Result<i32> {
                 .iter()
                 .map(|f| format!("{:>8}", r.factors[&f.name]))
                 .collect();
-            println!("{:>4} {:>4} {f} {:9.2}", r.index, r.replicate, r.angle_deg);
+            println!(
+                "{:>4} {:>4} {f} {:9.2}",
+                r.index, r.replicate, r.heap.angle_deg
+            );
         }
         match &result {
             Some(an) => print_analysis(an),

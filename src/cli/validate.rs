@@ -58,7 +58,7 @@ pub fn run(a: ValidateArgs) -> anyhow::Result<i32> {
         if let ReplicateEvent::Finished(r) = e {
             eprintln!(
                 "replicate {}: {:.2}° (flank SD {:.2}°)",
-                r.replicate, r.angle_deg, r.flank_sd_deg
+                r.replicate, r.heap.summary.angle_deg, r.heap.summary.flank_sd_deg
             );
         }
     })?;

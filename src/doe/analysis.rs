@@ -9,8 +9,9 @@ use super::DoeError;
 use super::regression::{Regression, TermSet};
 use super::replicates::{LackOfFit, PointSummary, lack_of_fit, point_means, point_summaries};
 
-/// Factor columns and the response of a finished design.
-#[derive(Clone, Debug, PartialEq)]
+/// The runs of a finished design: which run each is, its factor values and its response. The one
+/// table of runs that the analysis, `repose analyze` and the app's Design view read.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Dataset {
     /// Factor names.
     pub factors: Vec<String>,
@@ -18,6 +19,8 @@ pub struct Dataset {
     pub columns: Vec<Vec<f64>>,
     /// Response per run.
     pub response: Vec<f64>,
+    /// Each run's design point and replicate, where the table says them.
+    pub labels: RunLabels,
 }
 
 /// Columns that are never factors when factors are not named.
@@ -122,7 +125,45 @@ impl Dataset {
             factors: names,
             columns,
             response,
+            labels: RunLabels::of_table(&headers, &cells, file)?,
         })
+    }
+
+    /// Number of runs.
+    pub fn len(&self) -> usize {
+        self.response.len()
+    }
+
+    /// Whether it has no runs.
+    pub fn is_empty(&self) -> bool {
+        self.response.is_empty()
+    }
+
+    /// The values of factor `name`, run by run.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        let f = self.factors.iter().position(|n| n == name)?;
+        self.columns.get(f).map(Vec::as_slice)
+    }
+
+    /// Run `i`'s design point: its `run` label, else its place from 1.
+    pub fn point_of(&self, i: usize) -> usize {
+        self.labels
+            .run
+            .as_ref()
+            .and_then(|r| r.get(i).copied())
+            .unwrap_or(i + 1)
+    }
+
+    /// Run `i`'s replicate: its `replicate` label, else 1.
+    pub fn replicate_of(&self, i: usize) -> usize {
+        (self.labels.replicate.as_ref())
+            .and_then(|r| r.get(i).copied())
+            .unwrap_or(1)
+    }
+
+    /// Whether some point has more than one replicate.
+    pub fn replicated(&self) -> bool {
+        (self.labels.replicate.as_ref()).is_some_and(|r| r.iter().any(|&k| k > 1))
     }
 }
 
@@ -159,8 +200,13 @@ impl RunLabels {
     /// Reads the two columns of CSV text (`file` names it in errors); a cell that is not a whole
     /// number is refused with its row and column, so no row is ever taken for another's replicate.
     pub fn from_csv_text(text: &str, file: &str) -> Result<Self, DoeError> {
-        let bad = |m: String| DoeError::BadInput(format!("{file}: {m}"));
         let (headers, cells) = read_table(text, file)?;
+        Self::of_table(&headers, &cells, file)
+    }
+
+    /// The two columns of a table already read.
+    fn of_table(headers: &[String], cells: &[Vec<String>], file: &str) -> Result<Self, DoeError> {
+        let bad = |m: String| DoeError::BadInput(format!("{file}: {m}"));
         let col = |name: &str| headers.iter().position(|h| h == name);
         let (run_col, rep_col) = (col("run"), col("replicate"));
         let (mut run, mut replicate) = (Vec::new(), Vec::new());

@@ -70,6 +70,7 @@ pub fn point_means(data: &Dataset) -> Dataset {
             .map(|f| points.iter().map(|p| p.values[f]).collect())
             .collect(),
         response: points.iter().map(|p| p.mean).collect(),
+        ..Default::default()
     }
 }
 
@@ -149,6 +150,7 @@ mod tests {
             factors: vec!["x".into()],
             columns: vec![x.to_vec()],
             response: y.to_vec(),
+            ..Default::default()
         };
         let reg = Regression::fit(
             &data.factors,
@@ -177,6 +179,7 @@ mod tests {
             factors: vec!["x".into()],
             columns: vec![vec![1.0, 2.0, 3.0, 4.0]],
             response: vec![1.0, 2.5, 2.9, 4.2],
+            ..Default::default()
         };
         let reg = Regression::fit(
             &data.factors,

@@ -301,6 +301,7 @@ fn dataset(s: &Settings, obs: &[Observation]) -> Dataset {
         factors: vec![s.factor.clone()],
         columns: vec![obs.iter().map(|o| o.x).collect()],
         response: obs.iter().map(|o| o.angle_deg).collect(),
+        ..Default::default()
     }
 }
 

@@ -16,7 +16,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 
 use super::campaign::run_seed;
-use super::run::run_and_measure;
+use super::formats::results_table::{LIFT_COLUMNS, lift_cells, read_table, write_table};
+use super::run::{HeapOutcome, run_and_measure};
 use super::workers::{Next, run_queue};
 use crate::doe::DoeError;
 use crate::doe::noise::{HeapSample, NoiseBudget, noise_budget};
@@ -58,23 +59,6 @@ impl From<DoeError> for CalibrationError {
     fn from(e: DoeError) -> Self {
         Self::BadInput(e.to_string())
     }
-}
-
-/// One measured heap.
-#[derive(Clone, Debug, PartialEq)]
-pub struct HeapOutcome {
-    /// Mean of every azimuth's flanks, degrees.
-    pub angle_deg: f64,
-    /// SD of those flanks, degrees.
-    pub flank_sd_deg: f64,
-    /// How many flanks.
-    pub flank_count: usize,
-    /// Mean of the paper's four flanks, degrees.
-    pub paper_views_angle_deg: f64,
-    /// The paper's four flanks (x left, x right, z left, z right), degrees.
-    pub flanks_deg: Vec<f64>,
-    /// Mean |ω| of the heap's clumps at the end, rad/s.
-    pub final_mean_omega_rad_s: f64,
 }
 
 /// What makes a heap at a factor value and a seed: the DEM lift of a preset, or a stand-in in tests.
@@ -145,16 +129,9 @@ impl HeapSimulator for PresetLift {
     ) -> Result<HeapOutcome, String> {
         let mut p = self.at(x);
         p.preset.numerics.seed = seed;
-        let r =
-            run_and_measure(&p, None, threads, cancel, &mut |_| {}).map_err(|e| e.to_string())?;
-        Ok(HeapOutcome {
-            angle_deg: r.angle_deg,
-            flank_sd_deg: r.flank_sd_deg,
-            flank_count: r.azimuth_flanks.len(),
-            paper_views_angle_deg: r.paper_views_angle_deg,
-            flanks_deg: r.flanks.iter().map(|f| f.angle_deg).collect(),
-            final_mean_omega_rad_s: r.final_mean_omega_rad_s,
-        })
+        run_and_measure(&p, None, threads, cancel, &mut |_| {})
+            .map(|r| r.outcome())
+            .map_err(|e| e.to_string())
     }
 
     fn base_seed(&self) -> u64 {
@@ -180,97 +157,35 @@ pub struct LiftRow {
     pub heap: HeapOutcome,
 }
 
-impl LiftRow {
-    fn sample(&self) -> HeapSample {
-        HeapSample {
-            angle_deg: self.heap.angle_deg,
-            flank_sd_deg: self.heap.flank_sd_deg,
-            flanks: self.heap.flank_count,
-            paper_flanks_deg: self.heap.flanks_deg.clone(),
-        }
-    }
-}
-
-const FLANK_COLUMNS: [&str; 4] = [
-    "angle_x_left",
-    "angle_x_right",
-    "angle_z_left",
-    "angle_z_right",
-];
-
+/// The columns of a calibration's lifts file: the lift's labels, the factor, the lift columns every
+/// results table has, and the flank count the noise budget weighs.
 fn header(factor: &str) -> Vec<String> {
     let mut h: Vec<String> = ["run", "replicate", "round", factor]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    h.extend(
-        ["angle_deg", "flank_sd_deg", "paper_views_angle_deg"]
-            .iter()
-            .chain(FLANK_COLUMNS.iter())
-            .chain(["seed", "final_mean_omega_rad_s", "flank_count"].iter())
-            .map(|s| s.to_string()),
-    );
+        .map(String::from)
+        .to_vec();
+    h.extend(LIFT_COLUMNS.map(String::from));
+    h.push("flank_count".into());
     h
 }
 
 /// Reads a lifts file (missing: no rows); its columns must be this factor's.
 pub fn read_lifts(path: &Path, factor: &str) -> Result<Vec<LiftRow>, CalibrationError> {
-    if !path.exists() {
-        return Ok(Vec::new());
-    }
-    let bad = |m: String| CalibrationError::Io(format!("{}: {m}", path.display()));
-    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
-    let cols: Vec<String> = reader
-        .headers()
-        .map_err(|e| bad(e.to_string()))?
-        .iter()
-        .map(str::to_string)
-        .collect();
-    if cols != header(factor) {
-        return Err(bad(format!(
-            "its columns {cols:?} are not a calibration of {factor}'s {:?}",
-            header(factor)
-        )));
-    }
-    let mut rows = Vec::new();
-    for (k, rec) in reader.records().enumerate() {
-        let rec = rec.map_err(|e| bad(format!("row {}: {e}", k + 2)))?;
-        let cell = |i: usize| -> Result<&str, CalibrationError> {
-            rec.get(i)
-                .ok_or_else(|| bad(format!("row {}: column {} missing", k + 2, cols[i])))
-        };
-        let num = |i: usize| -> Result<f64, CalibrationError> {
-            cell(i)?
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| bad(format!("row {}, column {}: not a number", k + 2, cols[i])))
-        };
-        let whole = |i: usize| -> Result<u64, CalibrationError> {
-            cell(i)?.parse::<u64>().map_err(|_| {
-                bad(format!(
-                    "row {}, column {}: not a whole number",
-                    k + 2,
-                    cols[i]
-                ))
-            })
-        };
-        rows.push(LiftRow {
-            run: whole(0)? as usize,
-            replicate: whole(1)? as usize,
-            round: whole(2)? as usize,
-            x: num(3)?,
-            seed: whole(11)?,
+    let what = format!("a calibration of {factor}");
+    let rows = read_table(path, &header(factor), &what, |c| {
+        let (summary, seed) = c.lift(4)?;
+        Ok(LiftRow {
+            run: c.whole(0)? as usize,
+            replicate: c.whole(1)? as usize,
+            round: c.whole(2)? as usize,
+            x: c.number(3)?,
+            seed,
             heap: HeapOutcome {
-                angle_deg: num(4)?,
-                flank_sd_deg: num(5)?,
-                paper_views_angle_deg: num(6)?,
-                flanks_deg: (7..11).map(num).collect::<Result<_, _>>()?,
-                final_mean_omega_rad_s: num(12)?,
-                flank_count: whole(13)? as usize,
+                summary,
+                flank_count: c.whole(4 + LIFT_COLUMNS.len())? as usize,
             },
-        });
-    }
+        })
+    });
+    let mut rows = rows.map_err(|e| CalibrationError::Io(e.to_string()))?;
     rows.sort_by_key(|r| r.run);
     Ok(rows)
 }
@@ -278,30 +193,18 @@ pub fn read_lifts(path: &Path, factor: &str) -> Result<Vec<LiftRow>, Calibration
 fn write_lifts(path: &Path, factor: &str, rows: &[LiftRow]) -> Result<(), CalibrationError> {
     let mut sorted = rows.to_vec();
     sorted.sort_by_key(|r| r.run);
-    let io = |e: csv::Error| CalibrationError::Io(format!("{}: {e}", path.display()));
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(header(factor)).map_err(io)?;
-    for r in &sorted {
-        let h = &r.heap;
+    let cells = sorted.iter().map(|r| {
         let mut rec = vec![
             r.run.to_string(),
             r.replicate.to_string(),
             r.round.to_string(),
             r.x.to_string(),
-            h.angle_deg.to_string(),
-            h.flank_sd_deg.to_string(),
-            h.paper_views_angle_deg.to_string(),
         ];
-        rec.extend((0..4).map(|i| h.flanks_deg.get(i).copied().unwrap_or(f64::NAN).to_string()));
-        rec.push(r.seed.to_string());
-        rec.push(h.final_mean_omega_rad_s.to_string());
-        rec.push(h.flank_count.to_string());
-        w.write_record(&rec).map_err(io)?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| CalibrationError::Io(e.to_string()))?;
-    atomic_write(path, &bytes).map_err(|e| CalibrationError::Io(format!("{}: {e}", path.display())))
+        rec.extend(lift_cells(&r.heap.summary, r.seed));
+        rec.push(r.heap.flank_count.to_string());
+        rec
+    });
+    write_table(path, &header(factor), cells).map_err(|e| CalibrationError::Io(e.to_string()))
 }
 
 /// The validation heaps at the solution.
@@ -395,7 +298,7 @@ fn observations(rows: &[LiftRow]) -> Vec<Observation> {
     rows.iter()
         .map(|r| Observation {
             x: r.x,
-            angle_deg: r.heap.angle_deg,
+            angle_deg: r.heap.summary.angle_deg,
         })
         .collect()
 }
@@ -651,11 +554,11 @@ fn validate_at(
     if !run_lifts(todo, &mut done, &path, s, sim, o, events, true)? {
         return Ok(None);
     }
-    let angles: Vec<f64> = done.iter().map(|r| r.heap.angle_deg).collect();
+    let angles: Vec<f64> = done.iter().map(|r| r.heap.summary.angle_deg).collect();
     let mean = angles.iter().sum::<f64>() / angles.len() as f64;
     let f = fit(s, &observations(rows))?;
     let half_width = s.tolerance * f.summary.slope_deg_per_unit.abs();
-    let samples: Vec<HeapSample> = done.iter().map(LiftRow::sample).collect();
+    let samples: Vec<HeapSample> = done.iter().map(|r| r.heap.sample()).collect();
     Ok(Some(Validation {
         x,
         mean_deg: mean,

@@ -13,14 +13,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::Serialize;
 
 use super::events::{BatchEvent, RunId};
+use super::formats::results_table::{
+    LIFT_COLUMNS, TableError, lift_cells, read_table, write_table,
+};
 use super::lift::RunError;
-use super::run::{RunFailure, run_and_measure};
+use super::run::{HeapSummary, RunFailure, run_and_measure};
 use super::workers::{Next, run_queue};
 use crate::doe::DoeError;
-use crate::doe::analysis::Dataset;
+use crate::doe::analysis::{Dataset, RunLabels};
 use crate::doe::design::{DesignFile, DesignPoint, SeedPlan};
 use crate::experiment::preset::{LoadedPreset, Preset, PresetError};
-use crate::fsutil::atomic_write;
 
 /// Errors of a campaign.
 #[derive(Debug, thiserror::Error)]
@@ -86,23 +88,21 @@ pub struct RunRow {
     pub replicate: usize,
     /// Factor values by name.
     pub factors: BTreeMap<String, f64>,
-    /// The heap's angle: mean of every azimuth's flanks, degrees.
-    pub angle_deg: f64,
-    /// Standard deviation of those flanks, degrees.
-    pub flank_sd_deg: f64,
-    /// Mean of the paper's four flanks (+X, +Z), degrees.
-    pub paper_views_angle_deg: f64,
-    /// The paper's four flank angles (x left, x right, z left, z right), degrees.
-    pub flanks_deg: Vec<f64>,
     /// Seed of the run.
     pub seed: u64,
-    /// Mean |ω| of the heap's clumps at the end, rad/s.
-    pub final_mean_omega_rad_s: f64,
+    /// The heap.
+    #[serde(flatten)]
+    pub heap: HeapSummary,
 }
 
-/// The analysis input of finished runs: one column per named factor (NaN where a row lacks it), the angle.
+/// The analysis input of finished runs: one column per named factor (NaN where a row lacks it), the
+/// angle, and each row's design point and replicate.
 pub fn rows_dataset(factors: &[String], rows: &[RunRow]) -> Dataset {
     Dataset {
+        labels: RunLabels {
+            run: Some(rows.iter().map(|r| r.index).collect()),
+            replicate: Some(rows.iter().map(|r| r.replicate).collect()),
+        },
         factors: factors.to_vec(),
         columns: factors
             .iter()
@@ -112,7 +112,7 @@ pub fn rows_dataset(factors: &[String], rows: &[RunRow]) -> Dataset {
                     .collect()
             })
             .collect(),
-        response: rows.iter().map(|r| r.angle_deg).collect(),
+        response: rows.iter().map(|r| r.heap.angle_deg).collect(),
     }
 }
 
@@ -254,85 +254,35 @@ impl Campaign {
     pub fn header(&self) -> Vec<String> {
         let mut h = vec!["run".to_string(), "replicate".to_string()];
         h.extend(self.design.factors.iter().map(|f| f.name.clone()));
-        h.extend(
-            [
-                "angle_deg",
-                "flank_sd_deg",
-                "paper_views_angle_deg",
-                "angle_x_left",
-                "angle_x_right",
-                "angle_z_left",
-                "angle_z_right",
-                "seed",
-                "final_mean_omega_rad_s",
-            ]
-            .map(String::from),
-        );
+        h.extend(LIFT_COLUMNS.map(String::from));
         h
     }
 }
 
 /// Reads finished rows of a results file (missing file: none). Rows must match the header.
 pub fn read_rows(path: &Path, campaign: &Campaign) -> Result<Vec<RunRow>, CampaignError> {
-    if !path.exists() {
-        return Ok(Vec::new());
-    }
-    let bad = |m: String| CampaignError::Io(format!("{}: {m}", path.display()));
-    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
-    let header: Vec<String> = reader
-        .headers()
-        .map_err(|e| bad(e.to_string()))?
-        .iter()
-        .map(str::to_string)
-        .collect();
-    if header != campaign.header() {
-        return Err(bad(format!(
-            "its columns {header:?} do not match this design's {:?}",
-            campaign.header()
-        )));
-    }
-    let nf = campaign.design.factors.len();
-    let mut rows = Vec::new();
-    for rec in reader.records() {
-        let rec = rec.map_err(|e| bad(e.to_string()))?;
-        let num = |i: usize| {
-            rec.get(i)
-                .and_then(|v| v.parse::<f64>().ok())
-                .ok_or_else(|| bad(format!("row {:?}: column {i} is not a number", rec)))
-        };
-        let factors = campaign
-            .design
-            .factors
-            .iter()
-            .enumerate()
-            .map(|(i, f)| Ok((f.name.clone(), num(2 + i)?)))
-            .collect::<Result<_, CampaignError>>()?;
-        rows.push(RunRow {
-            index: num(0)? as usize,
-            replicate: num(1)? as usize,
-            factors,
-            angle_deg: num(2 + nf)?,
-            flank_sd_deg: num(3 + nf)?,
-            paper_views_angle_deg: num(4 + nf)?,
-            flanks_deg: (0..4).map(|k| num(5 + nf + k)).collect::<Result<_, _>>()?,
-            seed: rec
-                .get(9 + nf)
-                .and_then(|v| v.parse().ok())
-                .ok_or_else(|| bad("bad seed".into()))?,
-            final_mean_omega_rad_s: num(10 + nf)?,
-        });
-    }
-    Ok(rows)
+    let factors = &campaign.design.factors;
+    let nf = factors.len();
+    let rows = read_table(path, &campaign.header(), "this design", |c| {
+        let (heap, seed) = c.lift(2 + nf)?;
+        Ok(RunRow {
+            index: c.whole(0)? as usize,
+            replicate: c.whole(1)? as usize,
+            factors: (factors.iter().enumerate())
+                .map(|(i, f)| Ok((f.name.clone(), c.number(2 + i)?)))
+                .collect::<Result<_, TableError>>()?,
+            seed,
+            heap,
+        })
+    });
+    rows.map_err(|e| CampaignError::Io(e.to_string()))
 }
 
 /// Writes the rows (sorted by run and replicate) atomically.
 pub fn write_rows(path: &Path, campaign: &Campaign, rows: &[RunRow]) -> Result<(), CampaignError> {
     let mut sorted = rows.to_vec();
     sorted.sort_by_key(|r| (r.index, r.replicate));
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let io = |e: csv::Error| CampaignError::Io(e.to_string());
-    w.write_record(campaign.header()).map_err(io)?;
-    for r in &sorted {
+    let cells = sorted.iter().map(|r| {
         let mut rec = vec![r.index.to_string(), r.replicate.to_string()];
         rec.extend(campaign.design.factors.iter().map(|f| {
             r.factors
@@ -340,18 +290,10 @@ pub fn write_rows(path: &Path, campaign: &Campaign, rows: &[RunRow]) -> Result<(
                 .map(|v| v.to_string())
                 .unwrap_or_default()
         }));
-        rec.push(r.angle_deg.to_string());
-        rec.push(r.flank_sd_deg.to_string());
-        rec.push(r.paper_views_angle_deg.to_string());
-        rec.extend(r.flanks_deg.iter().map(|v| v.to_string()));
-        rec.push(r.seed.to_string());
-        rec.push(r.final_mean_omega_rad_s.to_string());
-        w.write_record(&rec).map_err(io)?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| CampaignError::Io(e.to_string()))?;
-    atomic_write(path, &bytes).map_err(|e| CampaignError::Io(format!("{}: {e}", path.display())))
+        rec.extend(lift_cells(&r.heap, r.seed));
+        rec
+    });
+    write_table(path, &campaign.header(), cells).map_err(|e| CampaignError::Io(e.to_string()))
 }
 
 /// Progress of a campaign.
@@ -422,12 +364,8 @@ pub fn run_campaign(
                     .zip(&point.values)
                     .map(|(f, v)| (f.name.clone(), *v))
                     .collect(),
-                angle_deg: result.angle_deg,
-                flank_sd_deg: result.flank_sd_deg,
-                paper_views_angle_deg: result.paper_views_angle_deg,
-                flanks_deg: result.flanks.iter().map(|f| f.angle_deg).collect(),
                 seed: preset.preset.numerics.seed,
-                final_mean_omega_rad_s: result.final_mean_omega_rad_s,
+                heap: result.summary(),
             })
         });
         match outcome {

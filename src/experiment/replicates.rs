@@ -9,9 +9,8 @@ use serde::Serialize;
 
 use super::campaign::run_seed;
 use super::events::{BatchEvent, RunId};
-use super::run::{RunFailure, run_and_measure};
+use super::run::{HeapOutcome, RunFailure, run_and_measure};
 use super::workers::{Next, run_queue};
-use crate::doe::noise::HeapSample;
 use crate::experiment::preset::LoadedPreset;
 
 /// One finished replicate.
@@ -21,28 +20,9 @@ pub struct ReplicateRun {
     pub replicate: usize,
     /// Its seed.
     pub seed: u64,
-    /// Heap angle (mean of every azimuth's flanks), degrees.
-    pub angle_deg: f64,
-    /// Standard deviation of those flanks, degrees.
-    pub flank_sd_deg: f64,
-    /// Flanks measured.
-    pub flanks: usize,
-    /// The paper's four flanks (x left, x right, z left, z right), degrees.
-    pub paper_flanks_deg: Vec<f64>,
-    /// Mean |ω| of the clumps at the end, rad/s.
-    pub final_mean_omega_rad_s: f64,
-}
-
-impl ReplicateRun {
-    /// The heap as the noise budget reads it.
-    pub fn sample(&self) -> HeapSample {
-        HeapSample {
-            angle_deg: self.angle_deg,
-            flank_sd_deg: self.flank_sd_deg,
-            flanks: self.flanks,
-            paper_flanks_deg: self.paper_flanks_deg.clone(),
-        }
-    }
+    /// The heap, with its flank count.
+    #[serde(flatten)]
+    pub heap: HeapOutcome,
 }
 
 /// Progress of a set of replicates.
@@ -82,11 +62,7 @@ pub fn run_replicates(
                 let run = ReplicateRun {
                     replicate: k,
                     seed: p.preset.numerics.seed,
-                    angle_deg: r.angle_deg,
-                    flank_sd_deg: r.flank_sd_deg,
-                    flanks: r.azimuth_flanks.len(),
-                    paper_flanks_deg: r.flanks.iter().map(|f| f.angle_deg).collect(),
-                    final_mean_omega_rad_s: r.final_mean_omega_rad_s,
+                    heap: r.outcome(),
                 };
                 done.lock()
                     .unwrap_or_else(|p| p.into_inner())

@@ -9,6 +9,7 @@ use super::heap::{
 };
 use super::lift::{LiftOptions, PhaseMark, Progress, RunError, run_lift};
 use crate::dem::world::{PerPhase, PhaseTimes};
+use crate::doe::noise::HeapSample;
 use crate::experiment::preset::LoadedPreset;
 use crate::fsutil::atomic_write;
 use crate::imaging::{Band, ImagingError};
@@ -69,6 +70,67 @@ pub struct RunResult {
     pub engine_phases_s: PerPhase,
     /// Files written.
     pub files: Vec<PathBuf>,
+}
+
+impl RunResult {
+    /// What every results file and view records of this run's heap.
+    pub fn summary(&self) -> HeapSummary {
+        HeapSummary {
+            angle_deg: self.angle_deg,
+            flank_sd_deg: self.flank_sd_deg,
+            paper_views_angle_deg: self.paper_views_angle_deg,
+            paper_flanks_deg: self.flanks.iter().map(|f| f.angle_deg).collect(),
+            final_mean_omega_rad_s: self.final_mean_omega_rad_s,
+        }
+    }
+
+    /// The summary with the number of flanks its angle averages.
+    pub fn outcome(&self) -> HeapOutcome {
+        HeapOutcome {
+            summary: self.summary(),
+            flank_count: self.azimuth_flanks.len(),
+        }
+    }
+}
+
+/// One heap as the results files (a campaign's and a calibration's runs.csv) and the views record it:
+/// the one projection of a [`RunResult`] that every run summary carries.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HeapSummary {
+    /// The heap's angle, the mean of every azimuth's flanks, degrees.
+    pub angle_deg: f64,
+    /// Standard deviation of those flanks, degrees.
+    pub flank_sd_deg: f64,
+    /// Mean of the paper's four flanks (+X, +Z), degrees.
+    pub paper_views_angle_deg: f64,
+    /// The paper's four flank angles (x left, x right, z left, z right), degrees (NaN for a flank too
+    /// short to fit).
+    pub paper_flanks_deg: Vec<f64>,
+    /// Mean |ω| of the heap's clumps at the end, rad/s.
+    pub final_mean_omega_rad_s: f64,
+}
+
+/// A heap summary with the number of flanks its angle averages, which the noise budget weighs (a
+/// campaign's runs.csv does not record it; replicates and calibrations do).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HeapOutcome {
+    /// The heap.
+    #[serde(flatten)]
+    pub summary: HeapSummary,
+    /// Flanks measured (every azimuth's).
+    pub flank_count: usize,
+}
+
+impl HeapOutcome {
+    /// The heap as the noise budget reads it.
+    pub fn sample(&self) -> HeapSample {
+        HeapSample {
+            angle_deg: self.summary.angle_deg,
+            flank_sd_deg: self.summary.flank_sd_deg,
+            flanks: self.flank_count,
+            paper_flanks_deg: self.summary.paper_flanks_deg.clone(),
+        }
+    }
 }
 
 /// Errors of a whole run.

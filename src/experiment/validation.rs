@@ -140,15 +140,16 @@ pub fn report(
     runs: Vec<ReplicateRun>,
     half_width_deg: f64,
 ) -> Result<ValidationReport, DoeError> {
-    let angles: Vec<f64> = runs.iter().map(|r| r.angle_deg).collect();
+    let angles: Vec<f64> = runs.iter().map(|r| r.heap.summary.angle_deg).collect();
     let paper: Vec<f64> = runs
         .iter()
-        .map(|r| r.paper_flanks_deg.iter().sum::<f64>() / r.paper_flanks_deg.len().max(1) as f64)
+        .map(|r| &r.heap.summary.paper_flanks_deg)
+        .map(|f| f.iter().sum::<f64>() / f.len().max(1) as f64)
         .collect();
     let simulated = AngleGroup::of(angles)?;
     let measured = AngleGroup::of(measured_deg.to_vec())?;
     let noise = if runs.len() >= 2 {
-        let samples: Vec<_> = runs.iter().map(ReplicateRun::sample).collect();
+        let samples: Vec<_> = runs.iter().map(|r| r.heap.sample()).collect();
         Some(noise_budget(&samples, half_width_deg)?)
     } else {
         None

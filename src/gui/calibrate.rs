@@ -474,7 +474,7 @@ impl CalibrateView {
             .iter()
             .map(|l| Observation {
                 x: l.x,
-                angle_deg: l.heap.angle_deg,
+                angle_deg: l.heap.summary.angle_deg,
             })
             .collect();
         if let Ok(f) = fit(s, &obs) {
@@ -566,8 +566,11 @@ impl CalibrateView {
                         .x_axis_label(s.factor.clone())
                         .y_axis_label("angle of repose (°)")
                         .show(ui, |p| {
-                            let pts: Vec<[f64; 2]> =
-                                self.lifts.iter().map(|l| [l.x, l.heap.angle_deg]).collect();
+                            let pts: Vec<[f64; 2]> = self
+                                .lifts
+                                .iter()
+                                .map(|l| [l.x, l.heap.summary.angle_deg])
+                                .collect();
                             p.points(Points::new("lifts", pts).radius(3.0));
                             if !self.curve.is_empty() {
                                 p.line(Line::new("fit", PlotPoints::from(self.curve.clone())));
@@ -588,7 +591,10 @@ impl CalibrateView {
                     || {
                         let mut csv = format!("run,{},angle_deg\n", s.factor);
                         for l in lifts {
-                            csv.push_str(&format!("{},{},{}\n", l.run, l.x, l.heap.angle_deg));
+                            csv.push_str(&format!(
+                                "{},{},{}\n",
+                                l.run, l.x, l.heap.summary.angle_deg
+                            ));
                         }
                         csv
                     },

@@ -16,7 +16,7 @@ use crate::experiment::formats::recording::Recording;
 use crate::experiment::heap::{HeapImaging, apex_profile, frame_spheres};
 use crate::experiment::lift::{FrameEvent, LiftOptions, Phase, Progress};
 use crate::experiment::preset::LoadedPreset;
-use crate::experiment::run::{RunResult, run_and_measure_with};
+use crate::experiment::run::{HeapSummary, RunResult, run_and_measure_with};
 use crate::imaging::silhouette::View;
 
 /// What the lift job sends.
@@ -66,12 +66,8 @@ pub struct FinishedRun {
     pub number: usize,
     /// Coal–coal and coal–steel rolling friction, and the seed.
     pub of: (f64, f64, u64),
-    /// The heap angle (every azimuth), degrees.
-    pub angle_deg: f64,
-    /// The flanks' SD, degrees.
-    pub flank_sd_deg: f64,
-    /// The paper's +X/+Z four-flank angle, degrees.
-    pub paper_views_angle_deg: f64,
+    /// The heap.
+    pub heap: HeapSummary,
     /// The final heap's +X profile (across, up; m, apex at 0), when it could be measured.
     pub profile: Option<Vec<(f64, f64)>>,
 }
@@ -192,9 +188,7 @@ impl RunView {
                         self.finished_runs.push(FinishedRun {
                             number: self.finished_runs.len() + 1,
                             of,
-                            angle_deg: r.angle_deg,
-                            flank_sd_deg: r.flank_sd_deg,
-                            paper_views_angle_deg: r.paper_views_angle_deg,
+                            heap: r.summary(),
                             profile,
                         });
                     }
@@ -417,9 +411,9 @@ impl RunView {
                             ui.label(format!("{}", r.of.0));
                             ui.label(format!("{}", r.of.1));
                             ui.label(r.of.2.to_string());
-                            ui.label(format!("{:.2}", r.angle_deg));
-                            ui.label(format!("{:.2}", r.flank_sd_deg));
-                            ui.label(format!("{:.2}", r.paper_views_angle_deg));
+                            ui.label(format!("{:.2}", r.heap.angle_deg));
+                            ui.label(format!("{:.2}", r.heap.flank_sd_deg));
+                            ui.label(format!("{:.2}", r.heap.paper_views_angle_deg));
                             ui.end_row();
                         }
                     });
@@ -437,7 +431,7 @@ impl RunView {
                                     let pts: egui_plot::PlotPoints<'_> =
                                         profile.iter().map(|&(u, h)| [u * 1e3, h * 1e3]).collect();
                                     p.line(egui_plot::Line::new(
-                                        format!("run {}: {:.2}°", r.number, r.angle_deg),
+                                        format!("run {}: {:.2}°", r.number, r.heap.angle_deg),
                                         pts,
                                     ));
                                 }

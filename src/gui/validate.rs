@@ -132,7 +132,7 @@ impl ValidateView {
                 Vec::new()
             }
         };
-        let simulated: Vec<f64> = self.runs.iter().map(|r| r.angle_deg).collect();
+        let simulated: Vec<f64> = self.runs.iter().map(|r| r.heap.summary.angle_deg).collect();
         // None until there is a measured angle and a finished replicate.
         if let Ok(r) = &report(&measured, self.runs.clone(), HALF_WIDTH_DEG) {
             report_lines(ui, r);

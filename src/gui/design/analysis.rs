@@ -24,51 +24,55 @@ impl DesignView {
     pub fn load_runs_text(&mut self, text: &str, name: &str) {
         let Some(d) = &self.design else { return };
         let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
-        let read = Dataset::from_csv_text(text, name, "angle_deg", Some(&names))
-            .and_then(|data| Ok((data, RunLabels::from_csv_text(text, name)?)));
+        let read = Dataset::from_csv_text(text, name, "angle_deg", Some(&names));
         match read {
-            Ok((data, labels)) => {
-                let (runs, replicates) = (
-                    labels.run.unwrap_or_default(),
-                    labels.replicate.unwrap_or_default(),
-                );
+            Ok(data) => {
                 self.rows_source = name.to_string();
-                self.rows = (0..data.response.len())
-                    .map(|i| RunRow {
-                        index: runs.get(i).copied().unwrap_or(i + 1),
-                        replicate: replicates.get(i).copied().unwrap_or(1),
-                        factors: names
-                            .iter()
-                            .cloned()
-                            .zip(data.columns.iter().map(|c| c[i]))
-                            .collect(),
-                        angle_deg: data.response[i],
-                        flank_sd_deg: f64::NAN,
-                        paper_views_angle_deg: f64::NAN,
-                        flanks_deg: Vec::new(),
-                        seed: 0,
-                        final_mean_omega_rad_s: f64::NAN,
-                    })
-                    .collect();
+                self.runs = data;
                 self.reanalyse();
             }
             Err(e) => self.analysis = Some(Err(e.to_string())),
         }
     }
 
-    /// Recomputes the analysis from the rows (none below three: too few for the regression).
+    /// The runs on screen over the design's factors `names` (NaN for a factor the runs lack), labels
+    /// kept.
+    pub(super) fn runs_of(&self, names: &[String]) -> Dataset {
+        let n = self.runs.len();
+        Dataset {
+            factors: names.to_vec(),
+            columns: (names.iter())
+                .map(|name| {
+                    self.runs
+                        .column(name)
+                        .map_or_else(|| vec![f64::NAN; n], <[f64]>::to_vec)
+                })
+                .collect(),
+            response: self.runs.response.clone(),
+            labels: self.runs.labels.clone(),
+        }
+    }
+
+    /// The design's factor names (none without a valid design).
+    pub(super) fn factor_names(&self) -> Vec<String> {
+        (self.design.iter())
+            .flat_map(|d| d.factors.iter().map(|f| f.name.clone()))
+            .collect()
+    }
+
+    /// Recomputes the analysis from the runs (none below three: too few for the regression).
     pub fn reanalyse(&mut self) {
         let Some(d) = &self.design else { return };
         let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
-        if self.rows.len() < 3 {
+        if self.runs.len() < 3 {
             self.analysis = None;
             self.solution = None;
             return;
         }
-        let data = rows_dataset(&names, &self.rows);
+        let data = self.runs_of(&names);
         let blocks: Option<Vec<usize>> = self
             .block_replicates
-            .then(|| self.rows.iter().map(|r| r.replicate).collect());
+            .then(|| (0..data.len()).map(|i| data.replicate_of(i)).collect());
         let solve = names.get(self.solve_for).map(|name| SolveFor {
             factor: name.clone(),
             fixed: self
@@ -206,17 +210,17 @@ impl DesignView {
         ui.label(format!(
             "Runs and analysis of: {} ({} runs{})",
             self.rows_source,
-            self.rows.len(),
-            if self.rows.len() < 3 {
+            self.runs.len(),
+            if self.runs.len() < 3 {
                 "; the analysis needs 3"
             } else {
                 ""
             }
         ));
-        if !self.rows.is_empty() {
+        if !self.runs.is_empty() {
             // A long campaign's table stays in its own scrolled box, so the analysis below it shows with
             // the plots beside it.
-            egui::CollapsingHeader::new(format!("Runs ({})", self.rows.len()))
+            egui::CollapsingHeader::new(format!("Runs ({})", self.runs.len()))
                 .default_open(true)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical()
@@ -362,7 +366,7 @@ impl DesignView {
                 )
                 .labelled_by(l.id)
                 .changed();
-            let replicated = self.rows.iter().any(|r| r.replicate > 1);
+            let replicated = self.runs.replicated();
             changed |= ui
                 .add_enabled(
                     replicated,
@@ -411,7 +415,7 @@ impl DesignView {
     /// against the fitted angle, for the runs on screen.
     pub(super) fn effects_ui(&self, ui: &mut egui::Ui, a: &Analysis, d: &DesignFile) {
         let names: Vec<String> = d.factors.iter().map(|f| f.name.clone()).collect();
-        let data = rows_dataset(&names, &self.rows);
+        let data = self.runs_of(&names);
         let effects = main_effects(&data);
         let residuals = fitted_and_residuals(&data, &a.regression);
         let width = ((ui.available_width() - ui.spacing().item_spacing.x) / 2.0).max(200.0);

@@ -18,10 +18,10 @@ impl DesignView {
                 DesignEvent::Started(i, r) => self.running.push((i, r)),
                 DesignEvent::Finished(row) => {
                     self.running.retain(|x| *x != (row.index, row.replicate));
-                    self.rows
-                        .retain(|r| !(r.index == row.index && r.replicate == row.replicate));
-                    self.rows.push(row);
-                    self.rows.sort_by_key(|r| (r.index, r.replicate));
+                    let rows = &mut self.campaign_rows;
+                    rows.retain(|r| !(r.index == row.index && r.replicate == row.replicate));
+                    rows.push(row);
+                    rows.sort_by_key(|r| (r.index, r.replicate));
                     changed = true;
                 }
                 DesignEvent::Done(r) => {
@@ -32,6 +32,7 @@ impl DesignView {
         }
         let finished = !job.running();
         if changed {
+            self.runs = rows_dataset(&self.factor_names(), &self.campaign_rows);
             self.reanalyse();
         }
         if finished {
@@ -52,7 +53,8 @@ impl DesignView {
         let text = design_text.to_string();
         let out = self.out.clone();
         let preset = preset.clone();
-        self.rows.clear();
+        self.campaign_rows.clear();
+        self.runs = Dataset::default();
         self.analysis = None;
         self.solution = None;
         self.rows_source = format!("this campaign ({})", out.display());
@@ -108,19 +110,19 @@ impl DesignView {
             ui.label("θ (°)");
             ui.label("error (%)");
             ui.end_row();
-            for r in &self.rows {
-                ui.label(r.index.to_string());
-                ui.label(r.replicate.to_string());
+            let runs = &self.runs;
+            for i in 0..runs.len() {
+                ui.label(runs.point_of(i).to_string());
+                ui.label(runs.replicate_of(i).to_string());
                 for f in &d.factors {
-                    ui.label(format!(
-                        "{}",
-                        r.factors.get(&f.name).copied().unwrap_or(f64::NAN)
-                    ));
+                    let v = runs.column(&f.name).map_or(f64::NAN, |c| c[i]);
+                    ui.label(format!("{v}"));
                 }
-                ui.label(format!("{:.2}", r.angle_deg));
+                let angle = runs.response[i];
+                ui.label(format!("{angle:.2}"));
                 ui.label(format!(
                     "{:.2}",
-                    (r.angle_deg - d.target_angle_deg).abs() / d.target_angle_deg * 100.0
+                    (angle - d.target_angle_deg).abs() / d.target_angle_deg * 100.0
                 ));
                 ui.end_row();
             }

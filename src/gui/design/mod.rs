@@ -17,7 +17,7 @@ use super::path_field::{PathField, Purpose};
 use super::plot_axes::readable;
 use super::plot_export::{self, ExportMessage};
 use super::workbench::{Applied, Command, Workbench, WorkbenchView};
-use crate::doe::analysis::{Analysis, Dataset, RunLabels};
+use crate::doe::analysis::{Analysis, Dataset};
 use crate::doe::calibrate::{Request, SolveFor, Target, analyse, solve_into};
 use crate::doe::design::DesignFile;
 use crate::doe::effects::{fitted_and_residuals, main_effects};
@@ -51,15 +51,18 @@ pub struct DesignView {
     pub error: Option<String>,
     /// Levels as edited text per factor.
     pub levels_text: Vec<String>,
-    /// Finished runs.
-    pub rows: Vec<RunRow>,
+    /// The runs on screen (the paper's table, a loaded runs.csv, or this campaign's), with their
+    /// points and replicates.
+    pub runs: Dataset,
+    /// The running campaign's finished rows (what `runs` shows while a campaign runs).
+    campaign_rows: Vec<RunRow>,
     /// Runs started and not finished.
     pub running: Vec<(usize, usize)>,
-    /// The analysis of `rows`.
+    /// The analysis of `runs`.
     pub analysis: Option<Result<Analysis, String>>,
     /// How the last campaign ended (stopped, failed runs), if not plainly.
     pub campaign_message: Option<String>,
-    /// Where `rows` come from (the paper's table, a runs.csv, this campaign): the analysis says it.
+    /// Where `runs` come from (the paper's table, a runs.csv, this campaign): the analysis says it.
     pub rows_source: String,
     /// The runs file to load.
     pub runs_field: PathField,
@@ -100,7 +103,8 @@ impl DesignView {
             design: None,
             error: None,
             levels_text: Vec::new(),
-            rows: Vec::new(),
+            runs: Dataset::default(),
+            campaign_rows: Vec::new(),
             running: Vec::new(),
             analysis: None,
             campaign_message: None,
@@ -183,7 +187,7 @@ impl DesignView {
                         .collect();
                     ui.label(format!(
                         "{} of {} finished; running {}",
-                        self.rows.len(),
+                        self.campaign_rows.len(),
                         total.map_or("?".to_string(), |t| t.to_string()),
                         now.join(", ")
                     ));

@@ -17,13 +17,9 @@ impl DesignView {
         let (na, nb) = (&names[ia], &names[ib]);
         let extent = |k: usize| {
             let name = &names[k];
-            padded_extent(
-                self.rows
-                    .iter()
-                    .filter_map(|r| r.factors.get(name).copied()),
-            )
-            .or_else(|| padded_extent(d.factors[k].levels.iter().copied()))
-            .unwrap_or((0.0, 1.0))
+            padded_extent(self.runs.column(name).into_iter().flatten().copied())
+                .or_else(|| padded_extent(d.factors[k].levels.iter().copied()))
+                .unwrap_or((0.0, 1.0))
         };
         let surface = Surface::fitted(
             &a.regression,
@@ -101,11 +97,11 @@ impl DesignView {
                                     .width(2.0),
                             );
                         }
-                        let runs: Vec<[f64; 2]> = self
-                            .rows
-                            .iter()
-                            .filter_map(|r| Some([*r.factors.get(na)?, *r.factors.get(nb)?]))
-                            .collect();
+                        let runs: Vec<[f64; 2]> = match (self.runs.column(na), self.runs.column(nb))
+                        {
+                            (Some(x), Some(y)) => x.iter().zip(y).map(|(&x, &y)| [x, y]).collect(),
+                            _ => Vec::new(),
+                        };
                         p.points(
                             Points::new("runs", runs)
                                 .radius(4.0)
