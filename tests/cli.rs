@@ -131,6 +131,17 @@ fn bad_input_exits_2_and_names_the_flag() {
     let out = repose(&["impact", "--no-such-flag"]);
     assert_eq!(out.status.code(), Some(2));
 
+    // The app's --json is for its measurements only; without one it is refused before a window opens.
+    if cfg!(feature = "gui") {
+        let out = repose(&["gui", "--json"]);
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--json") && err.contains("--time-lift"),
+            "{err}"
+        );
+    }
+
     // Validation's inputs are checked by the library's one rule and worded with the flags.
     let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/presets/paper-anthracite.toml");
     for (flags, words) in [

@@ -20,6 +20,10 @@ pub struct GuiArgs {
     /// wall time and the frame rate, exit; compare with `repose run --threads 1` (the app's lift thread).
     #[arg(long)]
     time_lift: bool,
+    /// With --time-lift or --fps-seconds: print the measurement as one JSON document on stdout instead
+    /// of a line on stderr.
+    #[arg(long)]
+    json: bool,
     /// Open on the Calibrate view showing the calibration in DIR (its runs.csv and calibration.json).
     #[arg(long, value_name = "DIR")]
     calibration: Option<PathBuf>,
@@ -33,8 +37,15 @@ pub fn run(a: GuiArgs) -> anyhow::Result<i32> {
         fps_seconds: a.fps_seconds,
         fps_orbit: a.fps_orbit,
         time_lift: a.time_lift,
+        json: a.json,
         calibration: a.calibration,
     };
+    if a.json && !a.time_lift && a.fps_seconds.is_none() {
+        return Err(crate::cli::BadInput(
+            "--json: only with --time-lift or --fps-seconds (the app's measurements)".into(),
+        )
+        .into());
+    }
     match repose::gui::run_app(options) {
         Ok(()) => Ok(0),
         Err(e) => {

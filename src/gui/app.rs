@@ -521,11 +521,28 @@ impl App {
             if !self.run.running() {
                 let elapsed_s = script.started.elapsed().as_secs_f64();
                 let n = self.frame_times.len();
-                eprintln!(
-                    "lift in the app: {} ({n} frames drawn, {:.1} fps mean over {elapsed_s:.0} s)",
-                    self.run.status_line(),
-                    self.frame_rate(),
-                );
+                if self.launch.json {
+                    let result = self.run.result.as_ref();
+                    let lift = result.and_then(|r| r.as_ref().ok());
+                    print_json(&serde_json::json!({
+                        "measurement": "time_lift",
+                        "ok": lift.is_some(),
+                        "error": result.and_then(|r| r.as_ref().err()),
+                        "angle_deg": lift.map(|r| r.angle_deg),
+                        "clumps": lift.map(|r| r.clumps),
+                        "steps": lift.map(|r| r.steps),
+                        "lift_wall_time_s": lift.map(|r| r.wall_time_s),
+                        "elapsed_s": elapsed_s,
+                        "frames_drawn": n,
+                        "mean_fps": self.frame_rate(),
+                    }));
+                } else {
+                    eprintln!(
+                        "lift in the app: {} ({n} frames drawn, {:.1} fps mean over {elapsed_s:.0} s)",
+                        self.run.status_line(),
+                        self.frame_rate(),
+                    );
+                }
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
                 self.script = None;
             }
@@ -540,11 +557,22 @@ impl App {
                 let n = self.frame_times.len();
                 let fps = self.frame_rate();
                 let worst = self.frame_times.iter().copied().fold(0.0, f64::max);
-                eprintln!(
-                    "frame rate over {seconds:.0} s while simulating: {fps:.1} fps mean ({n} frames, slowest {:.0} ms); {}",
-                    worst * 1e3,
-                    self.run.status_line()
-                );
+                if self.launch.json {
+                    print_json(&serde_json::json!({
+                        "measurement": "frame_rate",
+                        "seconds": seconds,
+                        "orbit": self.launch.fps_orbit,
+                        "frames": n,
+                        "mean_fps": fps,
+                        "slowest_frame_ms": worst * 1e3,
+                    }));
+                } else {
+                    eprintln!(
+                        "frame rate over {seconds:.0} s while simulating: {fps:.1} fps mean ({n} frames, slowest {:.0} ms); {}",
+                        worst * 1e3,
+                        self.run.status_line()
+                    );
+                }
                 self.run.cancel();
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
                 self.script = None;
@@ -611,6 +639,14 @@ impl App {
                 self.script = None;
             }
         }
+    }
+}
+
+/// One JSON document on stdout (what `repose gui --json` prints for a measurement).
+fn print_json(value: &serde_json::Value) {
+    match serde_json::to_string_pretty(value) {
+        Ok(text) => println!("{text}"),
+        Err(e) => eprintln!("could not write the measurement as JSON: {e}"),
     }
 }
 

@@ -76,6 +76,8 @@ pub struct LaunchOptions {
     pub fps_orbit: bool,
     /// Run the paper preset's lift with the app's own repaint policy, print its wall time, then exit.
     pub time_lift: bool,
+    /// Print the measurement of `time_lift` or `fps_seconds` as one JSON document on stdout.
+    pub json: bool,
     /// Show the calibration in this folder in the Calibrate view.
     pub calibration: Option<PathBuf>,
 }
