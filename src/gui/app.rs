@@ -188,6 +188,9 @@ enum ScriptStep {
 struct Script {
     step: ScriptStep,
     started: Instant,
+    /// Frames drawn since the lift's thread was first seen finished: its last events are taken by
+    /// the next frame's poll, so the measurement waits one frame before it reads the result.
+    frames_since_lift_ended: u32,
 }
 
 impl Default for App {
@@ -236,6 +239,7 @@ impl App {
             app.script = Some(Script {
                 step: ScriptStep::WaitRun,
                 started: Instant::now(),
+                frames_since_lift_ended: 0,
             });
         } else if app.launch.fps_seconds.is_some() || app.launch.time_lift {
             wb.send(Command::StartLift);
@@ -243,6 +247,7 @@ impl App {
             app.script = Some(Script {
                 step: ScriptStep::Done,
                 started: Instant::now(),
+                frames_since_lift_ended: 0,
             });
         }
         if let Some(dir) = app.launch.calibration.clone() {
@@ -518,7 +523,10 @@ impl App {
         };
         let ctx = ui.ctx().clone();
         if self.launch.time_lift {
-            if !self.run.running() {
+            if !self.run.running() && script.frames_since_lift_ended == 0 {
+                script.frames_since_lift_ended = 1;
+                ctx.request_repaint();
+            } else if !self.run.running() {
                 let elapsed_s = script.started.elapsed().as_secs_f64();
                 let n = self.frame_times.len();
                 if self.launch.json {
