@@ -187,7 +187,7 @@ fn read_table(text: &str, file: &str) -> Result<(Vec<String>, Vec<Vec<String>>),
 }
 
 /// The `run` and `replicate` columns of a runs table, where it has them (a campaign's runs.csv has
-/// both; the paper's Table 3 only `run`), row for row with [`Dataset::from_csv_text`]'s runs.
+/// both; the paper's Table 3 only `run`), row for row with a [`Dataset`]'s runs (read with them by [`Dataset::from_csv_text`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RunLabels {
     /// The design point of each row.
@@ -197,14 +197,9 @@ pub struct RunLabels {
 }
 
 impl RunLabels {
-    /// Reads the two columns of CSV text (`file` names it in errors); a cell that is not a whole
-    /// number is refused with its row and column, so no row is ever taken for another's replicate.
-    pub fn from_csv_text(text: &str, file: &str) -> Result<Self, DoeError> {
-        let (headers, cells) = read_table(text, file)?;
-        Self::of_table(&headers, &cells, file)
-    }
-
-    /// The two columns of a table already read.
+    /// The two columns of a table already read (`file` names it in errors); a cell that is not a
+    /// whole number is refused with its row and column, so no row is ever taken for another's
+    /// replicate.
     fn of_table(headers: &[String], cells: &[Vec<String>], file: &str) -> Result<Self, DoeError> {
         let bad = |m: String| DoeError::BadInput(format!("{file}: {m}"));
         let col = |name: &str| headers.iter().position(|h| h == name);
@@ -377,18 +372,19 @@ mod tests {
 
     #[test]
     fn run_labels_are_whole_numbers_row_for_row_or_refused_by_cell() {
+        let labels = |text: &str| {
+            Dataset::from_csv_text(text, "runs.csv", "angle_deg", None).map(|d| d.labels)
+        };
         let text = "run,replicate,A,angle_deg\n1,1,0.01,30\n1,2,0.01,31\n2,1,0.05,33\n";
-        let labels = RunLabels::from_csv_text(text, "runs.csv").unwrap();
-        assert_eq!(labels.run, Some(vec![1, 1, 2]));
-        assert_eq!(labels.replicate, Some(vec![1, 2, 1]));
+        let read = labels(text).unwrap();
+        assert_eq!(read.run, Some(vec![1, 1, 2]));
+        assert_eq!(read.replicate, Some(vec![1, 2, 1]));
         // Table 3 has no replicate column: none, rather than a column of guesses.
-        let table3 = RunLabels::from_csv_text("run,A,angle_deg\n1,0.01,30\n", "t3").unwrap();
-        assert_eq!((table3.run, table3.replicate), (Some(vec![1]), None));
+        let table3 = labels("run,A,angle_deg\n1,0.01,30\n2,0.05,33\n").unwrap();
+        assert_eq!((table3.run, table3.replicate), (Some(vec![1, 2]), None));
         // A bad cell used to be skipped, which moved every later row onto the wrong replicate.
         let bad = "run,replicate,A,angle_deg\n1,1,0.01,30\n1,x,0.01,31\n2,1,0.05,33\n";
-        let e = RunLabels::from_csv_text(bad, "runs.csv")
-            .unwrap_err()
-            .to_string();
+        let e = labels(bad).unwrap_err().to_string();
         assert!(
             e.contains("row 3") && e.contains("'replicate'") && e.contains("whole number"),
             "{e}"

@@ -141,10 +141,8 @@ pub fn report(
     half_width_deg: f64,
 ) -> Result<ValidationReport, DoeError> {
     let angles: Vec<f64> = runs.iter().map(|r| r.heap.summary.angle_deg).collect();
-    let paper: Vec<f64> = runs
-        .iter()
-        .map(|r| &r.heap.summary.paper_flanks_deg)
-        .map(|f| f.iter().sum::<f64>() / f.len().max(1) as f64)
+    let paper: Vec<f64> = (runs.iter())
+        .map(|r| r.heap.summary.paper_views_angle_deg)
         .collect();
     let simulated = AngleGroup::of(angles)?;
     let measured = AngleGroup::of(measured_deg.to_vec())?;

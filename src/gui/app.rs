@@ -260,11 +260,6 @@ impl App {
         app
     }
 
-    /// The view shown in tab `v`.
-    pub fn view_mut(&mut self, v: View) -> &mut dyn WorkbenchView {
-        self.view_and_workbench(v).0
-    }
-
     /// The view in tab `v` and the workbench, borrowed together.
     fn view_and_workbench(&mut self, v: View) -> (&mut dyn WorkbenchView, &mut Workbench) {
         let view: &mut dyn WorkbenchView = match v {

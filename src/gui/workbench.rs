@@ -126,20 +126,19 @@ impl Workbench {
     /// A workbench over a persisted state: its preset parsed, or the built-in paper preset with the
     /// reason the state's text is refused.
     pub fn new(state: AppState, repaint: Option<egui::Context>) -> Self {
-        let mut wb = Self {
-            preset: super::app::paper_preset(),
-            preset_error: None,
+        let (preset, preset_error) = match Preset::parse(&state.preset_text, "preset", &[]) {
+            Ok(p) => (p, None),
+            Err(e) => (super::app::paper_preset(), Some(e)),
+        };
+        Self {
+            preset,
+            preset_error,
             state,
             lift: ShownLift::default(),
             repaint,
             confirm: None,
             commands: Vec::new(),
-        };
-        match Preset::parse(&wb.state.preset_text, "preset", &[]) {
-            Ok(p) => wb.preset = p,
-            Err(e) => wb.preset_error = Some(e),
         }
-        wb
     }
 
     /// Queues a command for the app.
